@@ -1,0 +1,33 @@
+//! Command-line interface: one file per subcommand.
+
+pub mod bench;
+pub mod run;
+
+use clap::{Parser, Subcommand};
+
+/// cemdem — virtual four-point-bending tests of cemented materials with bonded 2D DEM.
+#[derive(Debug, Parser)]
+#[command(name = "cemdem", version, about)]
+pub struct Cli {
+    /// Subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the test a scene file describes and write its outputs.
+    Run(run::RunArgs),
+    /// Measure nanoseconds per bonded contact-step and per particle-step.
+    Bench(bench::BenchArgs),
+}
+
+/// Runs `f` on a rayon pool of `threads` workers (0 = all cores).
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Result<T, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+    Ok(pool.install(f))
+}

@@ -1,0 +1,68 @@
+//! `cemdem run <scene.toml> --out <dir>`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::error::Error;
+use crate::io::scene::Scene;
+use crate::run::{run_monotonic_scene, write_monotonic_outputs};
+
+/// Arguments of `cemdem run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Output directory (replaced if it exists; written only when the run completes).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Override the packing seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (overrides numerics.threads; 0 = all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Executes `cemdem run`.
+pub fn execute(a: &RunArgs) -> Result<(), Error> {
+    let mut scene = Scene::load(&a.scene)?;
+    if let Some(seed) = a.seed {
+        scene = scene.with_seed(seed);
+    }
+    let threads = a.threads.unwrap_or(scene.file.numerics.threads);
+    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent:>3}% of max deflection, {elapsed} elapsed, ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{}", a.scene.display()));
+    let run = super::with_threads(threads, || {
+        run_monotonic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
+    })
+    .map_err(Error::Other)??;
+    bar.finish_and_clear();
+    write_monotonic_outputs(&run, &scene, &a.out)?;
+    let s = &run.summary;
+    println!(
+        "{}: flexural strength {:.4} MPa, modulus {:.0} MPa, strain at peak {:.1} µε; \
+         {} discs, {} bonds ({} broken); {} steps of {:.3e} s; {:.1} s wall on {} threads → {}",
+        a.scene.display(),
+        s.flexural_strength_mpa,
+        s.flexural_modulus_mpa,
+        s.strain_at_peak * 1e6,
+        s.particles,
+        s.bonds,
+        s.broken_bonds,
+        s.steps,
+        s.time_step_s,
+        s.wall_s,
+        s.threads,
+        a.out.display()
+    );
+    Ok(())
+}

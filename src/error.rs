@@ -1,0 +1,114 @@
+//! Error types. Input errors name the file, the line where known, the field, its value and
+//! the allowed range; the command line maps them to exit code 2.
+
+use std::fmt;
+
+/// A problem with user input (scene, material, grading or data file).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError {
+    /// File the value came from.
+    pub file: String,
+    /// 1-based line, if known.
+    pub line: Option<usize>,
+    /// Field or column name (dotted path for nested keys).
+    pub field: String,
+    /// The offending value as written (or a description).
+    pub value: String,
+    /// What would have been accepted.
+    pub allowed: String,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(
+            f,
+            ": field `{}` = {}: {}",
+            self.field, self.value, self.allowed
+        )
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// Classified reasons a simulation cannot produce a result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SimFailure {
+    /// Non-finite or exploding state: the time step is too large for the stiffness.
+    UnstableTimeStep,
+    /// Kinetic energy grew far beyond the work put in.
+    EnergyBlowUp,
+    /// The packing has no load-bearing bonded network.
+    NoContactNetwork,
+    /// The discs could not be packed to the requested porosity within the overlap tolerance.
+    PackingFailed,
+}
+
+impl fmt::Display for SimFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self {
+            SimFailure::UnstableTimeStep => "unstable_time_step",
+            SimFailure::EnergyBlowUp => "energy_blow_up",
+            SimFailure::NoContactNetwork => "no_contact_network",
+            SimFailure::PackingFailed => "packing_failed",
+        };
+        f.write_str(s)
+    }
+}
+
+/// Any error of the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad user input.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// A simulation that stopped for a classified numerical or physical reason.
+    #[error("{kind}: {message}")]
+    Simulation {
+        /// The class of failure.
+        kind: SimFailure,
+        /// Details.
+        message: String,
+    },
+    /// File system errors.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path concerned.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Anything else (plot back-end, serialisation).
+    #[error("{0}")]
+    Other(String),
+}
+
+impl Error {
+    /// Wraps an I/O error with its path.
+    pub fn io(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.as_ref().display().to_string(),
+            source,
+        }
+    }
+
+    /// A classified simulation failure.
+    pub fn sim(kind: SimFailure, message: impl Into<String>) -> Self {
+        Error::Simulation {
+            kind,
+            message: message.into(),
+        }
+    }
+
+    /// True for errors caused by user input (exit code 2).
+    pub fn is_input(&self) -> bool {
+        matches!(self, Error::Input(_))
+    }
+}
+
+/// Result alias of the library.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,441 @@
+//! Scene files (TOML): specimen, material, test, numerics, outputs.
+//!
+//! Unknown keys are rejected; every numeric field is range-checked after parsing, and errors
+//! name the file, the line, the field, its value and the allowed range. Names at this edge carry
+//! their units (`span_mm`, `tensile_strength_kpa`); [`Scene`] converts to SI for the solver.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+use crate::solver::CohesiveParams;
+use crate::specimen::{Grading, PackingSpec};
+
+/// The specimen section.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecimenSection {
+    /// Beam length (mm).
+    pub length_mm: f64,
+    /// Beam depth H (mm).
+    pub depth_mm: f64,
+    /// Out-of-plane thickness = beam width W (mm).
+    pub thickness_mm: f64,
+    /// Grading file, relative to the scene file.
+    pub grading_file: PathBuf,
+    /// Largest disc diameter (mm).
+    pub max_diameter_mm: f64,
+    /// Filler disc diameter (mm).
+    pub filler_diameter_mm: f64,
+    /// Target 2D porosity.
+    pub porosity: f64,
+    /// Largest overlap after relaxation, fraction of the smaller radius.
+    #[serde(default = "default_overlap")]
+    pub overlap_tolerance: f64,
+    /// Bonding gap as a fraction of the smaller radius.
+    #[serde(default = "default_bond_gap")]
+    pub bond_gap_ratio: f64,
+    /// Packing seed.
+    pub seed: u64,
+}
+
+fn default_overlap() -> f64 {
+    0.01
+}
+fn default_bond_gap() -> f64 {
+    0.05
+}
+
+/// The material section (contact parameters, seed paper §3.1 names).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSection {
+    /// Contact modulus E0 (GPa).
+    pub contact_modulus_gpa: f64,
+    /// kn/ks.
+    pub stiffness_ratio: f64,
+    /// Bond tensile strength σt0 (kPa).
+    pub tensile_strength_kpa: f64,
+    /// Bond cohesion C0 (kPa).
+    pub cohesion_kpa: f64,
+    /// Mode-I softening displacement u_n^c (mm).
+    pub softening_normal_mm: f64,
+    /// Mode-II softening displacement u_s^c (mm).
+    pub softening_shear_mm: f64,
+    /// Friction angle φ (degrees).
+    pub friction_angle_deg: f64,
+    /// Dilation angle ψ (degrees).
+    pub dilation_angle_deg: f64,
+    /// Bulk density of the beam (kg/m³); discs get ρ_bulk / (1 − n).
+    #[serde(default = "default_density")]
+    pub bulk_density_kg_m3: f64,
+    /// Bond half-width ratio λ̄ (R̄ = λ̄ min R).
+    #[serde(default = "one")]
+    pub bond_width_ratio: f64,
+}
+
+fn default_density() -> f64 {
+    2300.0
+}
+fn one() -> f64 {
+    1.0
+}
+
+/// Monotonic four-point bending (displacement-controlled loading rollers).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonotonicSection {
+    /// Support span L (mm).
+    pub span_mm: f64,
+    /// Distance between the loading rollers (mm).
+    pub loading_span_mm: f64,
+    /// Roller radius (mm).
+    pub roller_radius_mm: f64,
+    /// Loading-roller speed (mm/s).
+    pub roller_speed_mm_s: f64,
+    /// Time over which the roller speed ramps up from zero (ms).
+    #[serde(default = "default_ramp")]
+    pub ramp_ms: f64,
+    /// Stop once the load has fallen below this fraction of the peak after the peak.
+    #[serde(default = "default_stop")]
+    pub stop_load_ratio: f64,
+    /// Stop at this mid-span deflection in any case (mm).
+    pub max_deflection_mm: f64,
+}
+
+fn default_ramp() -> f64 {
+    1.0
+}
+fn default_stop() -> f64 {
+    0.4
+}
+
+/// The test section, tagged by `kind`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum TestSection {
+    /// Monotonic four-point bending.
+    Monotonic(MonotonicSection),
+}
+
+/// Numerical settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsSection {
+    /// Time step as a fraction of the critical step 2/ω_max.
+    #[serde(default = "default_dt_factor")]
+    pub time_step_factor: f64,
+    /// Cundall local damping coefficient.
+    #[serde(default = "default_damping")]
+    pub damping: f64,
+    /// Uniform density scaling factor (1 = none), reported in the summary.
+    #[serde(default = "one")]
+    pub density_scale: f64,
+    /// Threads (0 = all cores).
+    #[serde(default)]
+    pub threads: usize,
+    /// Record the load–deflection curve every this many steps.
+    #[serde(default = "default_record")]
+    pub record_every: u64,
+}
+
+fn default_dt_factor() -> f64 {
+    0.5
+}
+fn default_damping() -> f64 {
+    0.7
+}
+fn default_record() -> u64 {
+    100
+}
+
+impl Default for NumericsSection {
+    fn default() -> Self {
+        Self {
+            time_step_factor: default_dt_factor(),
+            damping: default_damping(),
+            density_scale: 1.0,
+            threads: 0,
+            record_every: default_record(),
+        }
+    }
+}
+
+/// Which outputs to produce; a run computes only what they need.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsSection {
+    /// `curve.csv`.
+    #[serde(default = "yes")]
+    pub curve: bool,
+    /// `report.svg` (flexural stress–strain curve).
+    #[serde(default = "yes")]
+    pub report_svg: bool,
+    /// `cracks.svg` (beam with broken bonds).
+    #[serde(default = "yes")]
+    pub cracks_svg: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for OutputsSection {
+    fn default() -> Self {
+        Self {
+            curve: true,
+            report_svg: true,
+            cracks_svg: true,
+        }
+    }
+}
+
+/// The scene file as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Specimen.
+    pub specimen: SpecimenSection,
+    /// Material.
+    pub material: MaterialSection,
+    /// Test.
+    pub test: TestSection,
+    /// Numerics.
+    #[serde(default)]
+    pub numerics: NumericsSection,
+    /// Outputs.
+    #[serde(default)]
+    pub outputs: OutputsSection,
+}
+
+/// A validated scene with the grading loaded.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// What the file said.
+    pub file: SceneFile,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The loaded grading.
+    pub grading: Grading,
+}
+
+impl Scene {
+    /// Reads, parses and validates a scene file.
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| InputError {
+            file: name.clone(),
+            line: None,
+            field: "scene".into(),
+            value: format!("unreadable ({e})"),
+            allowed: "a readable TOML scene file".into(),
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates scene text; `path` locates relative files and names errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, InputError> {
+        let name = path.display().to_string();
+        let file: SceneFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let key = e
+                .span()
+                .map(|s| text[s.clone()].trim().to_string())
+                .unwrap_or_default();
+            InputError {
+                file: name.clone(),
+                line,
+                field: if key.is_empty() { "scene".into() } else { key },
+                value: "as written".into(),
+                allowed: e.message().trim().to_string(),
+            }
+        })?;
+        validate(&file, text, &name)?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let gpath = base.join(&file.specimen.grading_file);
+        let grading = Grading::read(&gpath).map_err(|mut e| {
+            if e.line.is_none() {
+                e.file = format!("{name} → {}", e.file);
+                e.line = find_line(text, "specimen", "grading_file");
+                e.field = "specimen.grading_file".into();
+            }
+            e
+        })?;
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            grading,
+        })
+    }
+
+    /// Overrides the packing seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.file.specimen.seed = seed;
+        self
+    }
+
+    /// Packing specification in SI.
+    pub fn packing_spec(&self) -> PackingSpec {
+        let s = &self.file.specimen;
+        PackingSpec {
+            length: s.length_mm * 1e-3,
+            depth: s.depth_mm * 1e-3,
+            grading: self.grading.clone(),
+            max_diameter: s.max_diameter_mm * 1e-3,
+            filler_diameter: s.filler_diameter_mm * 1e-3,
+            porosity: s.porosity,
+            overlap_tolerance: s.overlap_tolerance,
+            seed: s.seed,
+        }
+    }
+
+    /// Bond parameters in SI (validated at load, so this cannot fail).
+    pub fn cohesive_params(&self) -> CohesiveParams {
+        material_params(&self.file.material).expect("validated at load")
+    }
+}
+
+/// Converts a material section to SI bond parameters.
+pub fn material_params(m: &MaterialSection) -> Result<CohesiveParams, String> {
+    CohesiveParams::new(
+        m.contact_modulus_gpa * 1e9,
+        m.stiffness_ratio,
+        m.tensile_strength_kpa * 1e3,
+        m.cohesion_kpa * 1e3,
+        m.friction_angle_deg.to_radians(),
+        m.dilation_angle_deg.to_radians(),
+        m.softening_normal_mm * 1e-3,
+        m.softening_shear_mm * 1e-3,
+    )
+}
+
+/// Line of `key =` inside `[section]` (or a dotted section such as `test`).
+fn find_line(text: &str, section: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (k, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            current = line.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            continue;
+        }
+        if current == section
+            && let Some((lhs, _)) = line.split_once('=')
+            && lhs.trim() == key
+        {
+            return Some(k + 1);
+        }
+    }
+    None
+}
+
+struct Checker<'a> {
+    text: &'a str,
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, section: &str, key: &str, value: String, allowed: &str) -> InputError {
+        InputError {
+            file: self.file.to_string(),
+            line: find_line(self.text, section, key),
+            field: format!("{section}.{key}"),
+            value,
+            allowed: allowed.to_string(),
+        }
+    }
+
+    /// Open interval (lo, hi); `hi = INFINITY` for "> lo".
+    fn open(&self, section: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), InputError> {
+        if v.is_finite() && v > lo && v < hi {
+            return Ok(());
+        }
+        let allowed = if hi.is_infinite() {
+            format!("must be > {lo}")
+        } else {
+            format!("must be in ({lo}, {hi})")
+        };
+        Err(self.err(section, key, format!("{v}"), &allowed))
+    }
+
+    /// Half-open interval [lo, hi).
+    fn from(&self, section: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), InputError> {
+        if v.is_finite() && v >= lo && v < hi {
+            return Ok(());
+        }
+        Err(self.err(section, key, format!("{v}"), &format!("must be in [{lo}, {hi})")))
+    }
+}
+
+fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
+    let c = Checker { text, file };
+    let s = &f.specimen;
+    let inf = f64::INFINITY;
+    c.open("specimen", "length_mm", s.length_mm, 0.0, inf)?;
+    c.open("specimen", "depth_mm", s.depth_mm, 0.0, inf)?;
+    c.open("specimen", "thickness_mm", s.thickness_mm, 0.0, inf)?;
+    c.open("specimen", "filler_diameter_mm", s.filler_diameter_mm, 0.0, inf)?;
+    c.open("specimen", "max_diameter_mm", s.max_diameter_mm, 0.0, inf)?;
+    if s.max_diameter_mm < s.filler_diameter_mm {
+        return Err(c.err(
+            "specimen",
+            "max_diameter_mm",
+            format!("{}", s.max_diameter_mm),
+            &format!("must be ≥ filler_diameter_mm = {}", s.filler_diameter_mm),
+        ));
+    }
+    if s.max_diameter_mm > 0.5 * s.depth_mm.min(s.length_mm) {
+        return Err(c.err(
+            "specimen",
+            "max_diameter_mm",
+            format!("{}", s.max_diameter_mm),
+            &format!("must be ≤ half the beam depth ({} mm)", 0.5 * s.depth_mm),
+        ));
+    }
+    c.open("specimen", "porosity", s.porosity, 0.0, 0.5)?;
+    c.open("specimen", "overlap_tolerance", s.overlap_tolerance, 0.0, 0.2)?;
+    c.open("specimen", "bond_gap_ratio", s.bond_gap_ratio, 0.0, 1.0)?;
+
+    let m = &f.material;
+    c.open("material", "contact_modulus_gpa", m.contact_modulus_gpa, 0.0, inf)?;
+    c.open("material", "stiffness_ratio", m.stiffness_ratio, 0.0, inf)?;
+    c.open("material", "tensile_strength_kpa", m.tensile_strength_kpa, 0.0, inf)?;
+    c.open("material", "cohesion_kpa", m.cohesion_kpa, 0.0, inf)?;
+    c.open("material", "softening_normal_mm", m.softening_normal_mm, 0.0, inf)?;
+    c.open("material", "softening_shear_mm", m.softening_shear_mm, 0.0, inf)?;
+    c.from("material", "friction_angle_deg", m.friction_angle_deg, 0.0, 90.0)?;
+    c.open("material", "dilation_angle_deg", m.dilation_angle_deg, 0.0, 90.0)?;
+    c.open("material", "bulk_density_kg_m3", m.bulk_density_kg_m3, 0.0, inf)?;
+    c.open("material", "bond_width_ratio", m.bond_width_ratio, 0.0, inf)?;
+    let limit = m.tensile_strength_kpa * m.friction_angle_deg.to_radians().tan();
+    if m.cohesion_kpa <= limit {
+        return Err(c.err(
+            "material",
+            "cohesion_kpa",
+            format!("{}", m.cohesion_kpa),
+            &format!("must exceed tensile_strength_kpa × tan(friction_angle_deg) = {limit:.4}"),
+        ));
+    }
+
+    match &f.test {
+        TestSection::Monotonic(t) => {
+            let sec = "test";
+            c.open(sec, "span_mm", t.span_mm, 0.0, s.length_mm)?;
+            c.open(sec, "loading_span_mm", t.loading_span_mm, 0.0, t.span_mm)?;
+            c.open(sec, "roller_radius_mm", t.roller_radius_mm, 0.0, inf)?;
+            c.open(sec, "roller_speed_mm_s", t.roller_speed_mm_s, 0.0, inf)?;
+            c.from(sec, "ramp_ms", t.ramp_ms, 0.0, inf)?;
+            c.open(sec, "stop_load_ratio", t.stop_load_ratio, 0.0, 1.0)?;
+            c.open(sec, "max_deflection_mm", t.max_deflection_mm, 0.0, inf)?;
+        }
+    }
+
+    let n = &f.numerics;
+    c.open("numerics", "time_step_factor", n.time_step_factor, 0.0, inf)?;
+    c.from("numerics", "damping", n.damping, 0.0, 1.0)?;
+    c.open("numerics", "density_scale", n.density_scale, 0.0, inf)?;
+    if n.record_every == 0 {
+        return Err(c.err("numerics", "record_every", "0".into(), "must be ≥ 1"));
+    }
+    Ok(())
+}

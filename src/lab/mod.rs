@@ -1,0 +1,89 @@
+//! Virtual laboratory tests: the four-point-bending rig, data reduction and the test drivers.
+
+pub mod cracks;
+pub mod four_point;
+pub mod monotonic;
+pub mod reduction;
+
+pub use cracks::{Crack, cracks};
+pub use four_point::{Gauges, Rig};
+pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
+pub use reduction::BeamDims;
+
+use crate::error::{Error, Result, SimFailure};
+use crate::io::scene::{Scene, TestSection};
+use crate::solver::{BondLaw, Numerics, Particles, Solver};
+use crate::specimen::{SpecimenStats, generate};
+
+/// A specimen installed in the rig, ready to test.
+#[derive(Debug)]
+pub struct Prepared<L: BondLaw> {
+    /// The solver with discs, bonds and rollers.
+    pub solver: Solver<L>,
+    /// Rig geometry.
+    pub rig: Rig,
+    /// Deflection gauges.
+    pub gauges: Gauges,
+    /// Specimen statistics.
+    pub stats: SpecimenStats,
+    /// Critical time step 2/ω_max (s) before the safety factor.
+    pub critical_time_step: f64,
+}
+
+/// Packs and bonds the scene's specimen, installs it in the four-point rig and sets the time
+/// step to `time_step_factor × critical`.
+pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
+    let f = &scene.file;
+    let spec = scene.packing_spec();
+    let specimen = generate(&spec, f.specimen.bond_gap_ratio)?;
+    let thickness = f.specimen.thickness_mm * 1e-3;
+    let density = f.material.bulk_density_kg_m3 / (1.0 - specimen.stats.porosity) * f.numerics.density_scale;
+    let pk = &specimen.packing;
+    let particles = Particles::from_discs(&pk.x, &pk.y, &pk.r, density, thickness);
+    let numerics = Numerics {
+        damping: f.numerics.damping,
+        dt: 0.0,
+        thickness,
+        bond_width_ratio: f.material.bond_width_ratio,
+    };
+    let mut solver = Solver::new(law, particles, &specimen.bonds, numerics);
+    let rig = match &f.test {
+        TestSection::Monotonic(t) => Rig {
+            length: f.specimen.length_mm * 1e-3,
+            depth: f.specimen.depth_mm * 1e-3,
+            width: thickness,
+            span: t.span_mm * 1e-3,
+            loading_span: t.loading_span_mm * 1e-3,
+            roller_radius: t.roller_radius_mm * 1e-3,
+        },
+    };
+    four_point::install_rollers(&mut solver, &rig);
+    let critical = solver.critical_time_step();
+    solver.numerics.dt = f.numerics.time_step_factor * critical;
+    let gauges = Gauges::new(&solver.particles, &rig);
+    if !gauges.is_complete() {
+        return Err(Error::sim(
+            SimFailure::NoContactNetwork,
+            "no discs near mid-depth at mid-span or above a support to measure the deflection",
+        ));
+    }
+    Ok(Prepared {
+        solver,
+        rig,
+        gauges,
+        stats: specimen.stats,
+        critical_time_step: critical,
+    })
+}
+
+/// The loading programme of a monotonic scene, in SI.
+pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
+    let TestSection::Monotonic(t) = &scene.file.test;
+    MonotonicProgram {
+        roller_speed: t.roller_speed_mm_s * 1e-3,
+        ramp: t.ramp_ms * 1e-3,
+        stop_load_ratio: t.stop_load_ratio,
+        max_deflection: t.max_deflection_mm * 1e-3,
+        record_every: scene.file.numerics.record_every,
+    }
+}

@@ -1,0 +1,167 @@
+//! Virtual monotonic four-point-bending test under displacement control of the loading
+//! rollers, through the peak into the post-peak stage.
+
+use serde::Serialize;
+
+use super::four_point::{Gauges, Rig, load};
+use super::reduction::chord_stiffness;
+use crate::error::{Error, Result, SimFailure};
+use crate::solver::{BondLaw, Solver};
+
+/// Loading programme of a monotonic test (SI).
+#[derive(Debug, Clone, Copy)]
+pub struct MonotonicProgram {
+    /// Loading-roller speed (m/s), downward.
+    pub roller_speed: f64,
+    /// Ramp time from rest to full speed (s).
+    pub ramp: f64,
+    /// Stop once the post-peak load falls below this fraction of the peak.
+    pub stop_load_ratio: f64,
+    /// Stop at this mid-span deflection (m).
+    pub max_deflection: f64,
+    /// Record every this many steps.
+    pub record_every: u64,
+}
+
+/// One recorded point of the load–deflection curve.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CurvePoint {
+    /// Step number.
+    pub step: u64,
+    /// Mid-span deflection δ (m).
+    pub deflection: f64,
+    /// Total load P (N) on the model thickness.
+    pub load: f64,
+}
+
+/// Why a monotonic test stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The load fell below `stop_load_ratio` × peak after the peak.
+    PostPeakDrop,
+    /// The deflection reached `max_deflection`.
+    MaxDeflection,
+}
+
+/// Result of a monotonic test, SI units.
+#[derive(Debug, Clone, Serialize)]
+pub struct MonotonicResult {
+    /// Recorded curve.
+    pub curve: Vec<CurvePoint>,
+    /// Index of the peak load in `curve`.
+    pub peak_index: usize,
+    /// Peak load (N).
+    pub peak_load: f64,
+    /// Flexural strength FS at the peak (Pa), eq. 14.
+    pub flexural_strength: f64,
+    /// Flexural modulus (Pa), eq. 16 with the chord stiffness between 10 % and 40 % of the
+    /// peak load on the rising branch.
+    pub flexural_modulus: f64,
+    /// Flexural strain at the peak (–), eq. 15.
+    pub strain_at_peak: f64,
+    /// Kinetic / strain energy at the peak (quasi-static check).
+    pub kinetic_to_strain_at_peak: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Why the test stopped.
+    pub stop_reason: StopReason,
+}
+
+/// Runs the test. `progress` receives the fraction of the deflection budget used.
+pub fn run_monotonic<L: BondLaw>(
+    s: &mut Solver<L>,
+    rig: &Rig,
+    gauges: &Gauges,
+    prog: &MonotonicProgram,
+    progress: &mut dyn FnMut(f64),
+) -> Result<MonotonicResult> {
+    let dt = s.numerics.dt;
+    let max_steps = (3.0 * (prog.max_deflection / prog.roller_speed + prog.ramp) / dt) as u64 + 1000;
+    let mut curve = Vec::new();
+    let (mut peak_load, mut peak_index) = (0.0f64, 0usize);
+    let mut energy_ratio = 0.0;
+    let mut work = 0.0;
+    let mut last_travel = 0.0;
+    let mut travel = 0.0;
+    let stop_reason;
+    loop {
+        let t = s.step_count as f64 * dt;
+        let v = prog.roller_speed * if prog.ramp > 0.0 { (t / prog.ramp).min(1.0) } else { 1.0 };
+        s.rollers[2].vy = -v;
+        s.rollers[3].vy = -v;
+        s.step();
+        travel += v * dt;
+        if s.step_count % prog.record_every != 0 {
+            if s.step_count > max_steps {
+                stop_reason = StopReason::MaxDeflection;
+                break;
+            }
+            continue;
+        }
+        let p = load(s);
+        let d = gauges.deflection(&s.particles);
+        work += p.max(0.0) * (travel - last_travel);
+        last_travel = travel;
+        if !(p.is_finite() && d.is_finite()) {
+            return Err(Error::sim(
+                SimFailure::UnstableTimeStep,
+                format!("non-finite load or deflection at step {}", s.step_count),
+            ));
+        }
+        let ke = s.particles.kinetic_energy();
+        if ke > 2.0 * work + 1e-12 {
+            return Err(Error::sim(
+                SimFailure::EnergyBlowUp,
+                format!(
+                    "kinetic energy {ke:.3e} J exceeds the work input {work:.3e} J at step {}; \
+                     lower numerics.time_step_factor",
+                    s.step_count
+                ),
+            ));
+        }
+        curve.push(CurvePoint {
+            step: s.step_count,
+            deflection: d,
+            load: p,
+        });
+        if p > peak_load {
+            peak_load = p;
+            peak_index = curve.len() - 1;
+            let se = s.strain_energy();
+            energy_ratio = if se > 0.0 { ke / se } else { 0.0 };
+        }
+        progress((d / prog.max_deflection).clamp(0.0, 1.0));
+        // A softening branch needs damage: early dynamic load oscillations are not a peak.
+        let past_peak = curve.len() - 1 > peak_index && peak_load > 0.0 && d > curve[peak_index].deflection;
+        if past_peak && p < prog.stop_load_ratio * peak_load && s.broken_bonds() > 0 {
+            stop_reason = StopReason::PostPeakDrop;
+            break;
+        }
+        if d >= prog.max_deflection || s.step_count > max_steps {
+            stop_reason = StopReason::MaxDeflection;
+            break;
+        }
+    }
+    let dims = rig.dims();
+    let pk = curve.get(peak_index).copied().unwrap_or(CurvePoint {
+        step: 0,
+        deflection: 0.0,
+        load: 0.0,
+    });
+    let rising = &curve[..=peak_index.min(curve.len().saturating_sub(1))];
+    let defl: Vec<f64> = rising.iter().map(|c| c.deflection).collect();
+    let loads: Vec<f64> = rising.iter().map(|c| c.load).collect();
+    let k = chord_stiffness(&defl, &loads, 0.1 * peak_load, 0.4 * peak_load).unwrap_or(f64::NAN);
+    Ok(MonotonicResult {
+        peak_load,
+        flexural_strength: dims.flexural_stress(peak_load),
+        flexural_modulus: dims.flexural_modulus(k, 1.0),
+        strain_at_peak: dims.flexural_strain(pk.deflection),
+        kinetic_to_strain_at_peak: energy_ratio,
+        steps: s.step_count,
+        stop_reason,
+        curve,
+        peak_index,
+    })
+}

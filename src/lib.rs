@@ -1,0 +1,21 @@
+//! # cemdem
+//!
+//! A 2D bonded discrete-element toolkit for the fatigue of cement-treated pavement bases,
+//! after Nguyen, Bui, Kodikara et al. (Monash, 2017–2019): poly-disperse discs packed to the
+//! aggregate grading, bonded by a damage–plasticity cohesive contact, loaded in a virtual
+//! four-point-bending test.
+//!
+//! Data flow: [`io::scene`] → [`specimen::generate`] → [`solver::Solver`] driven by a
+//! [`lab`] test → [`lab::MonotonicResult`] → [`report`] and [`io::output`];
+//! [`run::run_monotonic_scene`] chains them.
+
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod io;
+pub mod lab;
+pub mod report;
+pub mod run;
+pub mod solver;
+pub mod specimen;

@@ -1,0 +1,16 @@
+//! The `cemdem` command line.
+
+use clap::Parser;
+use cemdem::cli::{Cli, Command, bench, run};
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(a) => run::execute(a),
+        Command::Bench(a) => bench::execute(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(if e.is_input() { 2 } else { 1 });
+    }
+}

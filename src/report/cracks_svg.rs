@@ -1,0 +1,93 @@
+//! Picture of the beam: discs, rollers, and broken bonds coloured by failure mode.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::plot_err;
+use crate::error::Result;
+use crate::lab::Crack;
+use crate::solver::BondStatus;
+
+/// Discs and rollers to draw (m).
+#[derive(Debug, Clone, Default)]
+pub struct BeamPicture {
+    /// Discs (x, y, r).
+    pub discs: Vec<(f64, f64, f64)>,
+    /// Rollers (x, y, r).
+    pub rollers: Vec<(f64, f64, f64)>,
+    /// Broken bonds.
+    pub cracks: Vec<Crack>,
+    /// Beam length (m).
+    pub length: f64,
+    /// Beam depth (m).
+    pub depth: f64,
+}
+
+/// Writes `cracks.svg`: x and y in mm, discs grey, bonds broken in tension red, in shear blue.
+pub fn write_cracks_svg(path: &Path, pic: &BeamPicture, title: &str) -> Result<()> {
+    let (lmm, hmm) = (pic.length * 1e3, pic.depth * 1e3);
+    let margin_mm = 12.0;
+    let width_px = 1200u32;
+    let plot_w = width_px as f64 - 90.0;
+    let scale = plot_w / (lmm + 2.0 * margin_mm);
+    let height_px = ((hmm + 2.0 * margin_mm) * scale + 110.0) as u32;
+    let root = SVGBackend::new(path, (width_px, height_px)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-margin_mm..lmm + margin_mm, -margin_mm..hmm + margin_mm)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("y (mm)")
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    let px = |r: f64| ((r * 1e3 * scale).round() as i32).max(1);
+    let grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(pic.discs.iter().map(|&(x, y, r)| Circle::new((x * 1e3, y * 1e3), px(r), grey.stroke_width(1))))
+        .map_err(plot_err)?;
+    chart
+        .draw_series(pic.rollers.iter().map(|&(x, y, r)| Circle::new((x * 1e3, y * 1e3), px(r), BLACK.filled())))
+        .map_err(plot_err)?;
+    let tension = RGBColor(220, 30, 30);
+    let shear = RGBColor(30, 60, 220);
+    let series = |mode: BondStatus| {
+        pic.cracks.iter().filter(move |c| c.mode == mode).map(|c| {
+            // A short segment across the contact, perpendicular to the bond axis.
+            let (dx, dy) = (c.xj - c.xi, c.yj - c.yi);
+            let l = (dx * dx + dy * dy).sqrt().max(1e-12);
+            let half = 0.35 * l * 1e3;
+            let (tx, ty) = (-dy / l * half, dx / l * half);
+            let (x, y) = (c.x * 1e3, c.y * 1e3);
+            ((x - tx, y - ty), (x + tx, y + ty))
+        })
+    };
+    chart
+        .draw_series(series(BondStatus::BrokenTension).map(|(a, b)| PathElement::new(vec![a, b], tension.stroke_width(3))))
+        .map_err(plot_err)?
+        .label("bond broken in tension")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], tension.stroke_width(3)));
+    chart
+        .draw_series(series(BondStatus::BrokenShear).map(|(a, b)| PathElement::new(vec![a, b], shear.stroke_width(3))))
+        .map_err(plot_err)?
+        .label("bond broken in shear")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], shear.stroke_width(3)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}

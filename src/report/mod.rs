@@ -1,0 +1,15 @@
+//! SVG figures. They only read results; text uses the generic `sans-serif` family, so any
+//! browser renders it without system fonts being installed.
+
+pub mod cracks_svg;
+pub mod curve_svg;
+
+pub use cracks_svg::write_cracks_svg;
+pub use curve_svg::write_stress_strain_svg;
+
+use crate::error::Error;
+
+/// Converts a plotters error to the library error.
+pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
+    Error::Other(format!("plot: {e:?}"))
+}

@@ -1,0 +1,105 @@
+//! Bonded contacts (cement bridges) stored contiguously, and the disc → bond incidence
+//! lists used for the deterministic force reduction.
+
+use super::cohesive::BondState;
+
+/// What a bond currently is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BondStatus {
+    /// Cohesive bond governed by the damage–plasticity law.
+    Intact,
+    /// Broken with mode I (plastic opening) dominating κ; now a frictional contact.
+    BrokenTension,
+    /// Broken with mode II (slip) dominating κ; now a frictional contact.
+    BrokenShear,
+}
+
+/// One bond between discs `i` and `j` (i < j), with its geometry cached at bonding.
+#[derive(Debug, Clone, Copy)]
+pub struct Bond {
+    /// First disc.
+    pub i: u32,
+    /// Second disc.
+    pub j: u32,
+    /// Step at which the bond broke (`u32::MAX` while intact).
+    pub broken_step: u32,
+    /// Current status.
+    pub status: BondStatus,
+    /// Centre distance at bonding L0 (m); the bond is stress-free there.
+    pub rest_length: f64,
+    /// Normal stiffness per area kn0 = E0 / (Ri + Rj) (Pa/m).
+    pub kn: f64,
+    /// Bond area A = 2 R̄ t_z (m²).
+    pub area: f64,
+    /// Total shear displacement u_s, integrated incrementally (m).
+    pub shear: f64,
+    /// Irreversible state of the cohesive law; after breaking, `plastic_normal` is the closure
+    /// reference and `plastic_shear` the frictional slip.
+    pub state: BondState,
+}
+
+impl Bond {
+    /// True while the bond is cohesive.
+    #[inline]
+    pub fn is_intact(&self) -> bool {
+        self.status == BondStatus::Intact
+    }
+}
+
+/// For each disc, the list of pair entries it takes part in, in a fixed order
+/// (compressed sparse rows). An entry is `pair_index << 1 | side` with side 1 for `j`.
+#[derive(Debug, Clone, Default)]
+pub struct Incidence {
+    /// Row offsets, length = discs + 1.
+    pub offsets: Vec<u32>,
+    /// Entries.
+    pub entries: Vec<u32>,
+}
+
+impl Incidence {
+    /// Builds the incidence lists of `n` discs for pairs given as (i, j).
+    pub fn build(n: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) -> Self {
+        let mut count = vec![0u32; n + 1];
+        for (i, j) in pairs.clone() {
+            count[i as usize + 1] += 1;
+            count[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut fill = count.clone();
+        let mut entries = vec![0u32; count[n] as usize];
+        for (b, (i, j)) in pairs.enumerate() {
+            let b = b as u32;
+            entries[fill[i as usize] as usize] = b << 1;
+            fill[i as usize] += 1;
+            entries[fill[j as usize] as usize] = (b << 1) | 1;
+            fill[j as usize] += 1;
+        }
+        Self {
+            offsets: count,
+            entries,
+        }
+    }
+
+    /// Entries of disc `k`.
+    #[inline]
+    pub fn of(&self, k: usize) -> &[u32] {
+        &self.entries[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    }
+}
+
+/// Force of a pair on its first disc (fx, fy) and the moments on both discs, written by
+/// the pair pass and read by the reduction pass.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairForce {
+    /// Force on disc i, x (N); disc j receives the opposite.
+    pub fx: f64,
+    /// Force on disc i, y (N).
+    pub fy: f64,
+    /// Moment on disc i (N m).
+    pub mi: f64,
+    /// Moment on disc j (N m).
+    pub mj: f64,
+}

@@ -1,0 +1,61 @@
+//! Relative kinematics of two discs (contact_model.md §3.1, §3.3) and the force/moment
+//! assembly of §3.6, shared by bonds and frictional contacts.
+
+use super::bonds::PairForce;
+use super::particles::Particles;
+
+/// Geometry and relative motion of a pair at the current step.
+#[derive(Debug, Clone, Copy)]
+pub struct PairKinematics {
+    /// Centre distance L (m).
+    pub length: f64,
+    /// Unit normal from i to j.
+    pub nx: f64,
+    /// Unit normal from i to j.
+    pub ny: f64,
+    /// Lever arm of i, R_i + g/2 (m).
+    pub li: f64,
+    /// Lever arm of j, R_j + g/2 (m).
+    pub lj: f64,
+    /// Shear displacement increment over the last step (m).
+    pub du_s: f64,
+}
+
+/// Computes the pair kinematics; the shear increment uses the half-step velocities, i.e. the
+/// displacement of the last position update: `du_s = ((v_j − v_i)·t − (ω_i l_i + ω_j l_j)) Δt`.
+#[inline(always)]
+pub fn pair_kinematics(p: &Particles, i: usize, j: usize, dt: f64) -> PairKinematics {
+    let dx = p.x[j] - p.x[i];
+    let dy = p.y[j] - p.y[i];
+    let length = (dx * dx + dy * dy).sqrt();
+    let inv = 1.0 / length;
+    let (nx, ny) = (dx * inv, dy * inv);
+    let half_gap = 0.5 * (length - p.radius[i] - p.radius[j]);
+    let li = p.radius[i] + half_gap;
+    let lj = p.radius[j] + half_gap;
+    // Tangent t = (−n_y, n_x).
+    let dvt = -(p.vx[j] - p.vx[i]) * ny + (p.vy[j] - p.vy[i]) * nx;
+    let du_s = (dvt - (p.omega[i] * li + p.omega[j] * lj)) * dt;
+    PairKinematics {
+        length,
+        nx,
+        ny,
+        li,
+        lj,
+        du_s,
+    }
+}
+
+/// Force on disc i and moments on both discs for stresses σ, τ over area A (§3.6):
+/// `F_i = A (σ n + τ t)`, `M_i = l_i A τ`, `M_j = l_j A τ`.
+#[inline(always)]
+pub fn pair_force(k: &PairKinematics, area: f64, sigma: f64, tau: f64) -> PairForce {
+    let fs = area * sigma;
+    let ft = area * tau;
+    PairForce {
+        fx: fs * k.nx - ft * k.ny,
+        fy: fs * k.ny + ft * k.nx,
+        mi: k.li * ft,
+        mj: k.lj * ft,
+    }
+}

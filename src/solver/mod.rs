@@ -1,0 +1,155 @@
+//! The embedded 2D bonded DEM solver: discs, bonds, frictional contacts, rollers, and the
+//! leapfrog step with Cundall local damping (seed paper eqs 1–8).
+//!
+//! Hot data is stored contiguously (discs as structure of arrays, bonds as one `Vec`), and a
+//! step is four passes: pair forces (parallel over bonds and contacts, each pair written to its
+//! own slot), a per-disc reduction in a fixed order (parallel over discs), the rollers
+//! (serial, a few discs), and the integration (parallel over discs). Because every sum is
+//! taken in the same order whatever the thread count, results are bit-identical for 1 or N
+//! threads.
+
+pub mod bonds;
+pub mod cohesive;
+pub mod contacts;
+pub mod grid;
+pub mod kinematics;
+pub mod law;
+pub mod material;
+pub mod particles;
+pub mod rollers;
+mod step;
+pub mod timestep;
+
+pub use bonds::{Bond, BondStatus};
+pub use law::{BondLaw, DamagePlastic};
+pub use material::CohesiveParams;
+pub use particles::Particles;
+pub use rollers::Roller;
+
+use bonds::{Incidence, PairForce};
+use cohesive::BondState;
+use contacts::Contacts;
+
+/// Numerical settings of the solver (SI).
+#[derive(Debug, Clone, Copy)]
+pub struct Numerics {
+    /// Cundall local damping coefficient α in [0, 1).
+    pub damping: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Model thickness t_z (m).
+    pub thickness: f64,
+    /// Bond half-width ratio λ̄: R̄ = λ̄ min(Ri, Rj).
+    pub bond_width_ratio: f64,
+}
+
+/// A bonded disc assembly ready to step, generic over the bond law.
+#[derive(Debug)]
+pub struct Solver<L: BondLaw> {
+    /// The bond law (parameters and, for fatigue, its update).
+    pub law: L,
+    /// Disc state.
+    pub particles: Particles,
+    /// Bonds, sorted by (i, j).
+    pub bonds: Vec<Bond>,
+    /// Extra per-bond state of the law (empty-sized for the plain law).
+    pub extras: Vec<L::Extra>,
+    /// Frictional contacts of unbonded pairs.
+    pub contacts: Contacts,
+    /// Rigid rollers.
+    pub rollers: Vec<Roller>,
+    /// Numerical settings.
+    pub numerics: Numerics,
+    /// Steps taken.
+    pub step_count: u64,
+    bond_pairs: Vec<(u32, u32)>,
+    bond_incidence: Incidence,
+    bond_forces: Vec<PairForce>,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    torque: Vec<f64>,
+}
+
+impl<L: BondLaw> Solver<L> {
+    /// Builds a solver from discs and bonded pairs (i < j, sorted, stress-free at the current
+    /// positions). Bond area and stiffness follow contact_model.md §3.4–3.5.
+    pub fn new(law: L, particles: Particles, pairs: &[(u32, u32)], numerics: Numerics) -> Self {
+        let prm = *law.params();
+        let bonds: Vec<Bond> = pairs
+            .iter()
+            .map(|&(i, j)| {
+                let (a, b) = (i as usize, j as usize);
+                let (ri, rj) = (particles.radius[a], particles.radius[b]);
+                let dx = particles.x[b] - particles.x[a];
+                let dy = particles.y[b] - particles.y[a];
+                Bond {
+                    i,
+                    j,
+                    broken_step: u32::MAX,
+                    status: BondStatus::Intact,
+                    rest_length: (dx * dx + dy * dy).sqrt(),
+                    kn: prm.normal_stiffness(ri, rj),
+                    area: bond_area(ri, rj, numerics),
+                    shear: 0.0,
+                    state: BondState::default(),
+                }
+            })
+            .collect();
+        let n = particles.len();
+        let skin = 0.25 * particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        Self {
+            extras: vec![L::Extra::default(); bonds.len()],
+            bond_incidence: Incidence::build(n, pairs.iter().copied()),
+            bond_forces: vec![PairForce::default(); bonds.len()],
+            bond_pairs: pairs.to_vec(),
+            bonds,
+            contacts: Contacts::new(skin),
+            rollers: Vec::new(),
+            law,
+            particles,
+            numerics,
+            step_count: 0,
+            fx: vec![0.0; n],
+            fy: vec![0.0; n],
+            torque: vec![0.0; n],
+        }
+    }
+
+    /// Number of bonds that are no longer intact.
+    pub fn broken_bonds(&self) -> usize {
+        self.bonds.iter().filter(|b| !b.is_intact()).count()
+    }
+
+    /// Elastic energy stored in bonds and contacts (J), ½ A (σ e_n + τ e_s) per pair.
+    pub fn strain_energy(&self) -> f64 {
+        let prm = self.law.params();
+        let p = &self.particles;
+        let mut e = 0.0;
+        for b in &self.bonds {
+            let (i, j) = (b.i as usize, b.j as usize);
+            let l = ((p.x[j] - p.x[i]).powi(2) + (p.y[j] - p.y[i]).powi(2)).sqrt();
+            let e_n = l - b.rest_length - b.state.plastic_normal;
+            let e_s = b.shear - b.state.plastic_shear;
+            let ks = b.kn / prm.stiffness_ratio;
+            let (kn_eff, ks_eff) = if b.is_intact() {
+                let s = 1.0 - b.state.damage;
+                (if e_n > 0.0 { s * b.kn } else { b.kn }, s * ks)
+            } else {
+                (if e_n > 0.0 { 0.0 } else { b.kn }, if e_n > 0.0 { 0.0 } else { ks })
+            };
+            e += 0.5 * b.area * (kn_eff * e_n * e_n + ks_eff * e_s * e_s);
+        }
+        e
+    }
+
+    /// Total force on each disc from the last step (N), for diagnostics.
+    pub fn forces(&self) -> (&[f64], &[f64]) {
+        (&self.fx, &self.fy)
+    }
+}
+
+/// Bond area A = 2 λ̄ min(Ri, Rj) t_z (m²), the PFC rectangular-section convention (§3.4).
+#[inline]
+pub fn bond_area(ri: f64, rj: f64, n: Numerics) -> f64 {
+    2.0 * n.bond_width_ratio * ri.min(rj) * n.thickness
+}

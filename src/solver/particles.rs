@@ -1,0 +1,83 @@
+//! Disc state as a structure of arrays (one contiguous `Vec<f64>` per quantity).
+
+/// Rigid discs of the 2D model. All vectors have the same length; index = disc id.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    /// Centre x (m).
+    pub x: Vec<f64>,
+    /// Centre y (m).
+    pub y: Vec<f64>,
+    /// Velocity x at the last half step (m/s).
+    pub vx: Vec<f64>,
+    /// Velocity y at the last half step (m/s).
+    pub vy: Vec<f64>,
+    /// Angular velocity, counter-clockwise positive (rad/s).
+    pub omega: Vec<f64>,
+    /// Rotation angle (rad), seed eq. (8).
+    pub theta: Vec<f64>,
+    /// Radius (m).
+    pub radius: Vec<f64>,
+    /// Mass (kg) for the model thickness.
+    pub mass: Vec<f64>,
+    /// Moment of inertia about the centre (kg m²), m r² / 2.
+    pub inertia: Vec<f64>,
+    /// Reference x at the start of the test (m), for displacement output.
+    pub x0: Vec<f64>,
+    /// Reference y at the start of the test (m).
+    pub y0: Vec<f64>,
+}
+
+impl Particles {
+    /// Discs at rest from centres and radii; `density` (kg/m³) and `thickness` (m) give masses.
+    pub fn from_discs(x: &[f64], y: &[f64], radius: &[f64], density: f64, thickness: f64) -> Self {
+        let n = x.len();
+        let mass: Vec<f64> = radius
+            .iter()
+            .map(|r| density * std::f64::consts::PI * r * r * thickness)
+            .collect();
+        let inertia = mass
+            .iter()
+            .zip(radius)
+            .map(|(m, r)| 0.5 * m * r * r)
+            .collect();
+        Self {
+            x: x.to_vec(),
+            y: y.to_vec(),
+            vx: vec![0.0; n],
+            vy: vec![0.0; n],
+            omega: vec![0.0; n],
+            theta: vec![0.0; n],
+            radius: radius.to_vec(),
+            mass,
+            inertia,
+            x0: x.to_vec(),
+            y0: y.to_vec(),
+        }
+    }
+
+    /// Number of discs.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True if there are no discs.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Kinetic energy, translational plus rotational (J), from the half-step velocities.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.len() {
+            e += 0.5 * self.mass[k] * (self.vx[k] * self.vx[k] + self.vy[k] * self.vy[k])
+                + 0.5 * self.inertia[k] * self.omega[k] * self.omega[k];
+        }
+        e
+    }
+
+    /// Multiplies every mass and inertia by `factor` (density scaling).
+    pub fn scale_mass(&mut self, factor: f64) {
+        self.mass.iter_mut().for_each(|m| *m *= factor);
+        self.inertia.iter_mut().for_each(|i| *i *= factor);
+    }
+}
