@@ -73,6 +73,9 @@ pub struct MaterialSection {
     /// Bond half-width ratio λ̄ (R̄ = λ̄ min R).
     #[serde(default = "one")]
     pub bond_width_ratio: f64,
+    /// Bonds carry an elastic bending moment degraded by (1 − D) (contact_model.md §3.7).
+    #[serde(default = "yes")]
+    pub bond_bending: bool,
 }
 
 fn default_density() -> f64 {

@@ -86,33 +86,31 @@ impl Gauges {
     }
 }
 
-/// Adds the four rollers, each just touching the beam's outermost disc surfaces: supports
-/// (indices 0, 1) below, loading rollers (2, 3) above. Stiffness λ̄ E0 t_z (a bond to an equal
-/// disc of the rigid roller's own contact area rule).
+/// Adds the four rollers, each bearing-strip just touching the beam's outermost disc points
+/// over its width: supports (indices 0, 1) below, loading rollers (2, 3) above. Stiffness
+/// λ̄ E0 t_z (the bond rule kn0 A for a disc against an equal disc).
 pub fn install_rollers<L: BondLaw>(s: &mut Solver<L>, rig: &Rig) {
     let p = &s.particles;
     let stiffness = s.law.params().contact_modulus * s.numerics.thickness * s.numerics.bond_width_ratio;
-    let skin = 0.5 * p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
     let rr = rig.roller_radius;
     let touch = |xr: f64, below: bool| -> f64 {
-        let mut yc = if below { f64::INFINITY } else { f64::NEG_INFINITY };
-        for k in 0..p.len() {
-            let reach = rr + p.radius[k];
-            let dx = p.x[k] - xr;
-            if dx.abs() < reach {
-                let h = (reach * reach - dx * dx).sqrt();
-                yc = if below { yc.min(p.y[k] - h) } else { yc.max(p.y[k] + h) };
-            }
+        let over = (0..p.len()).filter(|&k| (p.x[k] - xr).abs() <= rr);
+        if below {
+            over.map(|k| p.y[k] - p.radius[k]).fold(f64::INFINITY, f64::min) - rr
+        } else {
+            over.map(|k| p.y[k] + p.radius[k]).fold(f64::NEG_INFINITY, f64::max) + rr
         }
-        yc
     };
     let (sup, load) = rig.roller_x();
     let mut rollers = Vec::new();
     for xr in sup {
-        rollers.push(Roller::new(xr, touch(xr, true), rr, stiffness, skin));
+        rollers.push(Roller::new(xr, touch(xr, true), rr, stiffness, true));
     }
     for xr in load {
-        rollers.push(Roller::new(xr, touch(xr, false), rr, stiffness, skin));
+        rollers.push(Roller::new(xr, touch(xr, false), rr, stiffness, false));
+    }
+    for r in &mut rollers {
+        r.select(p);
     }
     s.rollers = rollers;
 }

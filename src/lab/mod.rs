@@ -45,6 +45,7 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
         dt: 0.0,
         thickness,
         bond_width_ratio: f.material.bond_width_ratio,
+        bond_bending: f.material.bond_bending,
     };
     let mut solver = Solver::new(law, particles, &specimen.bonds, numerics);
     let rig = match &f.test {

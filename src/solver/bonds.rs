@@ -34,6 +34,8 @@ pub struct Bond {
     pub area: f64,
     /// Total shear displacement u_s, integrated incrementally (m).
     pub shear: f64,
+    /// Relative rotation θ_j − θ_i since bonding (rad), for the optional bending spring.
+    pub rotation: f64,
     /// Irreversible state of the cohesive law; after breaking, `plastic_normal` is the closure
     /// reference and `plastic_shear` the frictional slip.
     pub state: BondState,
@@ -98,8 +100,6 @@ pub struct PairForce {
     pub fx: f64,
     /// Force on disc i, y (N).
     pub fy: f64,
-    /// Moment on disc i (N m).
-    pub mi: f64,
-    /// Moment on disc j (N m).
-    pub mj: f64,
+    /// Moments on disc i and on disc j (N m), indexed by the incidence side bit.
+    pub m: [f64; 2],
 }

@@ -55,7 +55,6 @@ pub fn pair_force(k: &PairKinematics, area: f64, sigma: f64, tau: f64) -> PairFo
     PairForce {
         fx: fs * k.nx - ft * k.ny,
         fy: fs * k.ny + ft * k.nx,
-        mi: k.li * ft,
-        mj: k.lj * ft,
+        m: [k.li * ft, k.lj * ft],
     }
 }

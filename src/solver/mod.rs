@@ -41,6 +41,10 @@ pub struct Numerics {
     pub thickness: f64,
     /// Bond half-width ratio λ̄: R̄ = λ̄ min(Ri, Rj).
     pub bond_width_ratio: f64,
+    /// Bonds carry a bending moment M = (1 − D) kn0 I (θ_j − θ_i), I = (2/3) R̄³ t_z
+    /// (contact_model.md §3.7). Without it, a group of discs held to the beam by one bond is a
+    /// hinge mechanism.
+    pub bond_bending: bool,
 }
 
 /// A bonded disc assembly ready to step, generic over the bond law.
@@ -65,9 +69,8 @@ pub struct Solver<L: BondLaw> {
     bond_pairs: Vec<(u32, u32)>,
     bond_incidence: Incidence,
     bond_forces: Vec<PairForce>,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    torque: Vec<f64>,
+    /// External (roller) vertical force on each disc in the current step (N).
+    ext_fy: Vec<f64>,
 }
 
 impl<L: BondLaw> Solver<L> {
@@ -91,6 +94,7 @@ impl<L: BondLaw> Solver<L> {
                     kn: prm.normal_stiffness(ri, rj),
                     area: bond_area(ri, rj, numerics),
                     shear: 0.0,
+                    rotation: 0.0,
                     state: BondState::default(),
                 }
             })
@@ -109,9 +113,7 @@ impl<L: BondLaw> Solver<L> {
             particles,
             numerics,
             step_count: 0,
-            fx: vec![0.0; n],
-            fy: vec![0.0; n],
-            torque: vec![0.0; n],
+            ext_fy: vec![0.0; n],
         }
     }
 
@@ -138,14 +140,21 @@ impl<L: BondLaw> Solver<L> {
                 (if e_n > 0.0 { 0.0 } else { b.kn }, if e_n > 0.0 { 0.0 } else { ks })
             };
             e += 0.5 * b.area * (kn_eff * e_n * e_n + ks_eff * e_s * e_s);
+            if self.numerics.bond_bending && b.is_intact() {
+                let kb = (1.0 - b.state.damage) * b.kn * bond_inertia(b.area, self.numerics.thickness);
+                e += 0.5 * kb * b.rotation * b.rotation;
+            }
         }
         e
     }
+}
 
-    /// Total force on each disc from the last step (N), for diagnostics.
-    pub fn forces(&self) -> (&[f64], &[f64]) {
-        (&self.fx, &self.fy)
-    }
+/// Second moment of the bond section, I = t_z (2R̄)³ / 12 = (2/3) R̄³ t_z (m⁴), from the area
+/// A = 2 R̄ t_z.
+#[inline]
+pub fn bond_inertia(area: f64, thickness: f64) -> f64 {
+    let half = 0.5 * area / thickness;
+    2.0 / 3.0 * half * half * half * thickness
 }
 
 /// Bond area A = 2 λ̄ min(Ri, Rj) t_z (m²), the PFC rectangular-section convention (§3.4).

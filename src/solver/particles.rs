@@ -21,6 +21,10 @@ pub struct Particles {
     pub mass: Vec<f64>,
     /// Moment of inertia about the centre (kg m²), m r² / 2.
     pub inertia: Vec<f64>,
+    /// 1 / mass (1/kg), kept in step with `mass`.
+    pub inv_mass: Vec<f64>,
+    /// 1 / inertia (1/(kg m²)), kept in step with `inertia`.
+    pub inv_inertia: Vec<f64>,
     /// Reference x at the start of the test (m), for displacement output.
     pub x0: Vec<f64>,
     /// Reference y at the start of the test (m).
@@ -35,12 +39,14 @@ impl Particles {
             .iter()
             .map(|r| density * std::f64::consts::PI * r * r * thickness)
             .collect();
-        let inertia = mass
+        let inertia: Vec<f64> = mass
             .iter()
             .zip(radius)
             .map(|(m, r)| 0.5 * m * r * r)
             .collect();
         Self {
+            inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
+            inv_inertia: inertia.iter().map(|i| 1.0 / i).collect(),
             x: x.to_vec(),
             y: y.to_vec(),
             vx: vec![0.0; n],
@@ -79,5 +85,7 @@ impl Particles {
     pub fn scale_mass(&mut self, factor: f64) {
         self.mass.iter_mut().for_each(|m| *m *= factor);
         self.inertia.iter_mut().for_each(|i| *i *= factor);
+        self.inv_mass = self.mass.iter().map(|m| 1.0 / m).collect();
+        self.inv_inertia = self.inertia.iter().map(|i| 1.0 / i).collect();
     }
 }

@@ -1,84 +1,85 @@
-//! Rigid, frictionless circular rollers (supports and loading rollers) driven kinematically.
+//! Rigid rollers (supports and loading rollers) driven kinematically.
+//!
+//! A roller bears on the beam through its apex tangent: a flat, frictionless bearing strip of
+//! width 2 × radius centred under (or over) the roller axis, pushing vertically on every disc
+//! whose centre lies within the strip. A laboratory beam has a flat moulded face, while the DEM
+//! beam face is bumpy at the scale of the roller; a curved frictionless roller touching a disc
+//! on its flank would push the beam sideways, and the beam would drift and rock (zero-stiffness
+//! rig modes). With vertical forces only, horizontal momentum is conserved exactly.
 
 use super::particles::Particles;
 
-/// A rigid roller. Supports have zero velocity; loading rollers are driven by the lab test.
+/// A rigid roller acting through a flat bearing strip.
 #[derive(Debug, Clone)]
 pub struct Roller {
-    /// Centre x (m).
+    /// Axis x (m).
     pub x: f64,
-    /// Centre y (m).
+    /// Axis y (m).
     pub y: f64,
-    /// Radius (m).
+    /// Radius (m); the strip is at y ± radius and 2 × radius wide.
     pub radius: f64,
+    /// +1 if the roller is below the beam (a support), −1 if above (a loading roller).
+    pub side: f64,
     /// Prescribed velocity y (m/s).
     pub vy: f64,
     /// Normal contact stiffness (N/m).
     pub stiffness: f64,
     /// Force exerted by the discs on the roller in the last step, y (N).
     pub reaction_y: f64,
-    /// Force exerted by the discs on the roller in the last step, x (N).
-    pub reaction_x: f64,
-    /// Discs close enough to touch before the next list rebuild.
+    /// Discs whose centre lies over the strip (fixed: beam discs move microns, not mm).
     candidates: Vec<u32>,
-    /// Roller y when the candidate list was built (m).
-    list_y: f64,
-    /// Skin of the candidate list (m).
-    skin: f64,
 }
 
 impl Roller {
-    /// A roller at (x, y) with the given radius, normal stiffness and candidate skin.
-    pub fn new(x: f64, y: f64, radius: f64, stiffness: f64, skin: f64) -> Self {
+    /// A roller with axis at (x, y); `below` for a support.
+    pub fn new(x: f64, y: f64, radius: f64, stiffness: f64, below: bool) -> Self {
         Self {
             x,
             y,
             radius,
+            side: if below { 1.0 } else { -1.0 },
             vy: 0.0,
             stiffness,
             reaction_y: 0.0,
-            reaction_x: 0.0,
             candidates: Vec::new(),
-            list_y: f64::NAN,
-            skin,
         }
     }
 
-    /// Rebuilds the candidate list if the roller moved more than half the skin (discs in a
-    /// bending beam move far less than the skin between rebuilds of the beam's own lists).
-    fn refresh(&mut self, p: &Particles) {
-        if (self.y - self.list_y).abs() <= 0.5 * self.skin {
-            return;
-        }
-        self.candidates.clear();
-        for k in 0..p.len() {
-            let (dx, dy) = (p.x[k] - self.x, p.y[k] - self.y);
-            let lim = self.radius + p.radius[k] + self.skin;
-            if dx * dx + dy * dy <= lim * lim {
-                self.candidates.push(k as u32);
-            }
-        }
-        self.list_y = self.y;
+    /// Selects the discs over the strip.
+    pub fn select(&mut self, p: &Particles) {
+        self.candidates = (0..p.len())
+            .filter(|&k| (p.x[k] - self.x).abs() <= self.radius)
+            .map(|k| k as u32)
+            .collect();
     }
 
-    /// Adds the roller's contact forces to the disc force arrays and records the reaction.
-    pub fn apply(&mut self, p: &Particles, fx: &mut [f64], fy: &mut [f64]) {
-        self.refresh(p);
-        let (mut rx, mut ry) = (0.0, 0.0);
+    /// The strip surface y (m).
+    pub fn surface(&self) -> f64 {
+        self.y + self.side * self.radius
+    }
+
+    /// Zeroes the external-force entries of the candidate discs (call for every roller before
+    /// any `apply`, so the array holds exactly this step's roller forces).
+    pub fn clear(&self, ext_fy: &mut [f64]) {
+        for &k in &self.candidates {
+            ext_fy[k as usize] = 0.0;
+        }
+    }
+
+    /// Adds the vertical contact forces to `ext_fy` and records the reaction.
+    pub fn apply(&mut self, p: &Particles, ext_fy: &mut [f64]) {
+        let surface = self.surface();
+        let mut ry = 0.0;
         for &k in &self.candidates {
             let k = k as usize;
-            let (dx, dy) = (p.x[k] - self.x, p.y[k] - self.y);
-            let d = (dx * dx + dy * dy).sqrt();
-            let overlap = self.radius + p.radius[k] - d;
+            // Overlap of the disc's lowest (support) or highest (loading) point with the strip.
+            let overlap = self.side * (surface - p.y[k]) + p.radius[k];
             if overlap > 0.0 {
-                let f = self.stiffness * overlap / d;
-                fx[k] += f * dx;
-                fy[k] += f * dy;
-                rx -= f * dx;
-                ry -= f * dy;
+                let f = self.side * self.stiffness * overlap;
+                ext_fy[k] += f;
+                ry -= f;
             }
         }
-        self.reaction_x = rx;
         self.reaction_y = ry;
     }
 

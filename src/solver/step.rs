@@ -7,10 +7,10 @@ use super::cohesive::update_friction;
 use super::kinematics::{pair_force, pair_kinematics};
 use super::law::BondLaw;
 use super::particles::Particles;
-use super::{Solver, bond_area};
+use super::{Solver, bond_area, bond_inertia};
 
-/// Minimum pairs or discs per rayon task; below this splitting costs more than it saves.
-const MIN_LEN: usize = 1024;
+/// Pairs or discs per rayon task; each task is a plain loop over contiguous slices.
+const CHUNK: usize = 2048;
 
 impl<L: BondLaw> Solver<L> {
     /// Advances the assembly by one time step.
@@ -19,14 +19,18 @@ impl<L: BondLaw> Solver<L> {
         let step = self.step_count.min(u32::MAX as u64 - 1) as u32;
         let law = &self.law;
         let p = &self.particles;
+        let bending = self.numerics.bond_bending.then_some(self.numerics.thickness);
 
-        // 1. Bond forces, one slot per bond.
+        // 1. Bond forces, one slot per bond; rayon hands out chunks, each a plain loop.
         self.bonds
-            .par_iter_mut()
-            .zip(self.extras.par_iter_mut())
-            .zip(self.bond_forces.par_iter_mut())
-            .with_min_len(MIN_LEN)
-            .for_each(|((b, e), f)| *f = bond_force(law, p, b, e, dt, step));
+            .par_chunks_mut(CHUNK)
+            .zip(self.extras.par_chunks_mut(CHUNK))
+            .zip(self.bond_forces.par_chunks_mut(CHUNK))
+            .for_each(|((b, e), f)| {
+                for k in 0..b.len() {
+                    f[k] = bond_force(law, p, &mut b[k], &mut e[k], dt, step, bending);
+                }
+            });
 
         // 2. Frictional contacts of unbonded pairs.
         if self.step_count % 10 == 0 && self.contacts.needs_rebuild(p) {
@@ -36,58 +40,45 @@ impl<L: BondLaw> Solver<L> {
         let numerics = self.numerics;
         let c = &mut self.contacts;
         c.pairs
-            .par_iter()
-            .zip(c.shear.par_iter_mut())
-            .zip(c.slip.par_iter_mut())
-            .zip(c.forces.par_iter_mut())
-            .with_min_len(MIN_LEN)
-            .for_each(|(((&(i, j), shear), slip), f)| {
-                let (i, j) = (i as usize, j as usize);
-                let k = pair_kinematics(p, i, j, dt);
-                *shear += k.du_s;
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let kn = prm.normal_stiffness(ri, rj);
-                let e_n = k.length - ri - rj;
-                let (s, t) = update_friction(
-                    kn,
-                    kn / prm.stiffness_ratio,
-                    prm.friction_coefficient,
-                    e_n,
-                    *shear,
-                    slip,
-                );
-                *f = pair_force(&k, bond_area(ri, rj, numerics), s, t);
-            });
-
-        // 3. Per-disc reduction in incidence order (deterministic).
-        let (bi, bf) = (&self.bond_incidence, &self.bond_forces);
-        let (ci, cf) = (&self.contacts.incidence, &self.contacts.forces);
-        self.fx
-            .par_iter_mut()
-            .zip(self.fy.par_iter_mut())
-            .zip(self.torque.par_iter_mut())
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(|(k, ((fx, fy), tq))| {
-                let (mut sx, mut sy, mut sm) = gather(bi, bf, k);
-                if !ci.entries.is_empty() {
-                    let (cx, cy, cm) = gather(ci, cf, k);
-                    sx += cx;
-                    sy += cy;
-                    sm += cm;
+            .par_chunks(CHUNK)
+            .zip(c.shear.par_chunks_mut(CHUNK))
+            .zip(c.slip.par_chunks_mut(CHUNK))
+            .zip(c.forces.par_chunks_mut(CHUNK))
+            .for_each(|(((pairs, shear), slip), f)| {
+                for k in 0..pairs.len() {
+                    let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
+                    let kin = pair_kinematics(p, i, j, dt);
+                    shear[k] += kin.du_s;
+                    let (ri, rj) = (p.radius[i], p.radius[j]);
+                    let kn = prm.normal_stiffness(ri, rj);
+                    let (sg, t) = update_friction(
+                        kn,
+                        kn / prm.stiffness_ratio,
+                        prm.friction_coefficient,
+                        kin.length - ri - rj,
+                        shear[k],
+                        &mut slip[k],
+                    );
+                    f[k] = pair_force(&kin, bond_area(ri, rj, numerics), sg, t);
                 }
-                *fx = sx;
-                *fy = sy;
-                *tq = sm;
             });
 
-        // 4. Rollers (serial; a handful of discs each).
-        for r in &mut self.rollers {
-            r.apply(&self.particles, &mut self.fx, &mut self.fy);
+        // 3. Rollers (serial; a handful of discs each) into the external-force arrays.
+        for r in self.rollers.iter() {
+            r.clear(&mut self.ext_fy);
+        }
+        for r in self.rollers.iter_mut() {
+            r.apply(&self.particles, &mut self.ext_fy);
         }
 
-        // 5. Integration with Cundall local damping.
-        integrate(&mut self.particles, &self.fx, &self.fy, &self.torque, dt, self.numerics.damping);
+        // 4. Per-disc reduction in incidence order (deterministic) fused with the leapfrog
+        //    update and Cundall local damping.
+        let forces = Forces {
+            bonds: (&self.bond_incidence, &self.bond_forces),
+            contacts: (&self.contacts.incidence, &self.contacts.forces),
+            ext_fy: &self.ext_fy,
+        };
+        integrate(&mut self.particles, &forces, dt, self.numerics.damping);
         for r in &mut self.rollers {
             r.advance(dt);
         }
@@ -98,17 +89,14 @@ impl<L: BondLaw> Solver<L> {
 #[inline(always)]
 fn gather(inc: &Incidence, forces: &[PairForce], k: usize) -> (f64, f64, f64) {
     let (mut sx, mut sy, mut sm) = (0.0, 0.0, 0.0);
+    // Branch-free: disc i takes +F, disc j takes −F; the side bit also picks the moment.
     for &e in inc.of(k) {
         let f = &forces[(e >> 1) as usize];
-        if e & 1 == 0 {
-            sx += f.fx;
-            sy += f.fy;
-            sm += f.mi;
-        } else {
-            sx -= f.fx;
-            sy -= f.fy;
-            sm += f.mj;
-        }
+        let side = (e & 1) as usize;
+        let sgn = 1.0 - 2.0 * side as f64;
+        sx += sgn * f.fx;
+        sy += sgn * f.fy;
+        sm += f.m[side];
     }
     (sx, sy, sm)
 }
@@ -121,8 +109,10 @@ fn bond_force<L: BondLaw>(
     extra: &mut L::Extra,
     dt: f64,
     step: u32,
+    bending: Option<f64>,
 ) -> PairForce {
-    let k = pair_kinematics(p, b.i as usize, b.j as usize, dt);
+    let (i, j) = (b.i as usize, b.j as usize);
+    let k = pair_kinematics(p, i, j, dt);
     b.shear += k.du_s;
     let u_n = k.length - b.rest_length;
     let prm = law.params();
@@ -142,7 +132,16 @@ fn bond_force<L: BondLaw>(
             &mut b.state.plastic_shear,
         )
     };
-    pair_force(&k, b.area, sigma, tau)
+    let mut f = pair_force(&k, b.area, sigma, tau);
+    if let Some(thickness) = bending
+        && b.is_intact()
+    {
+        b.rotation += (p.omega[j] - p.omega[i]) * dt;
+        let m = (1.0 - b.state.damage) * b.kn * bond_inertia(b.area, thickness) * b.rotation;
+        f.m[0] += m;
+        f.m[1] -= m;
+    }
+    f
 }
 
 /// Turns a bond into a frictional contact. The closure reference is the plastic opening
@@ -166,9 +165,16 @@ fn sign(v: f64) -> f64 {
     ((v > 0.0) as i32 - (v < 0.0) as i32) as f64
 }
 
-/// Leapfrog update (seed eqs 5–8) with local damping F_d = α |F| sign(v) per component.
-fn integrate(p: &mut Particles, fx: &[f64], fy: &[f64], tq: &[f64], dt: f64, alpha: f64) {
-    const CHUNK: usize = 1024;
+/// Read-only force sources of the reduction.
+struct Forces<'a> {
+    bonds: (&'a Incidence, &'a [PairForce]),
+    contacts: (&'a Incidence, &'a [PairForce]),
+    ext_fy: &'a [f64],
+}
+
+/// Sums the forces on each disc in a fixed order and applies the leapfrog update (seed eqs
+/// 5–8) with local damping F_d = α |F| sign(v) per component.
+fn integrate(p: &mut Particles, f: &Forces, dt: f64, alpha: f64) {
     let Particles {
         x,
         y,
@@ -176,10 +182,11 @@ fn integrate(p: &mut Particles, fx: &[f64], fy: &[f64], tq: &[f64], dt: f64, alp
         vy,
         omega,
         theta,
-        mass,
-        inertia,
+        inv_mass,
+        inv_inertia,
         ..
     } = p;
+    let with_contacts = !f.contacts.0.entries.is_empty();
     x.par_chunks_mut(CHUNK)
         .zip(y.par_chunks_mut(CHUNK))
         .zip(vx.par_chunks_mut(CHUNK))
@@ -190,16 +197,23 @@ fn integrate(p: &mut Particles, fx: &[f64], fy: &[f64], tq: &[f64], dt: f64, alp
         .for_each(|(c, (((((x, y), vx), vy), w), th))| {
             let o = c * CHUNK;
             let n = x.len();
-            let (fx, fy, tq) = (&fx[o..o + n], &fy[o..o + n], &tq[o..o + n]);
-            let (mass, inertia) = (&mass[o..o + n], &inertia[o..o + n]);
+            let (im, ii) = (&inv_mass[o..o + n], &inv_inertia[o..o + n]);
+            let ey = &f.ext_fy[o..o + n];
             for k in 0..n {
-                let f1 = fx[k] - alpha * fx[k].abs() * sign(vx[k]);
-                let f2 = fy[k] - alpha * fy[k].abs() * sign(vy[k]);
-                let m = tq[k] - alpha * tq[k].abs() * sign(w[k]);
-                let inv_m = 1.0 / mass[k];
-                vx[k] += f1 * inv_m * dt;
-                vy[k] += f2 * inv_m * dt;
-                w[k] += m / inertia[k] * dt;
+                let (mut f1, mut f2, mut m) = gather(f.bonds.0, f.bonds.1, o + k);
+                if with_contacts {
+                    let (cx, cy, cm) = gather(f.contacts.0, f.contacts.1, o + k);
+                    f1 += cx;
+                    f2 += cy;
+                    m += cm;
+                }
+                f2 += ey[k];
+                let f1 = f1 - alpha * f1.abs() * sign(vx[k]);
+                let f2 = f2 - alpha * f2.abs() * sign(vy[k]);
+                let m = m - alpha * m.abs() * sign(w[k]);
+                vx[k] += f1 * im[k] * dt;
+                vy[k] += f2 * im[k] * dt;
+                w[k] += m * ii[k] * dt;
                 x[k] += vx[k] * dt;
                 y[k] += vy[k] * dt;
                 th[k] += w[k] * dt;

@@ -3,12 +3,12 @@
 //! For each disc k an upper estimate of the highest angular frequency is taken as
 //! `ω_k² = Σ_pairs (K_n + 3 K_s)(1/m_k + 1/m_j) + Σ_rollers K_r / m_k`, where the factor 3 is
 //! the translational plus rotational compliance of a shear spring on a disc (1/m + l²/I with
-//! I = m r²/2), and K = k A the force stiffnesses. For a chain of equal discs this is exactly
+//! I = m r²/2), and K = k A the force stiffnesses; bending springs add k_b (1/I_i + 1/I_j). For a chain of equal discs this is exactly
 //! the highest mode of the chain (4K/m). The leapfrog scheme is stable for Δt < 2/ω_max; the
 //! solver uses `Δt = factor × 2/ω_max`.
 
 use super::law::BondLaw;
-use super::{Solver, bond_area};
+use super::{Solver, bond_area, bond_inertia};
 
 impl<L: BondLaw> Solver<L> {
     /// The critical time step 2/ω_max (s) of the current bonds, contacts and rollers.
@@ -30,6 +30,15 @@ impl<L: BondLaw> Solver<L> {
             let (ri, rj) = (p.radius[i], p.radius[j]);
             add(i, j, prm.normal_stiffness(ri, rj) * bond_area(ri, rj, self.numerics));
         }
+        if self.numerics.bond_bending {
+            for b in &self.bonds {
+                let (i, j) = (b.i as usize, b.j as usize);
+                let kb = b.kn * bond_inertia(b.area, self.numerics.thickness);
+                let c = kb * (1.0 / p.inertia[i] + 1.0 / p.inertia[j]);
+                w2[i] += c;
+                w2[j] += c;
+            }
+        }
         // Every disc may touch something: at least one contact with an equal disc.
         for k in 0..n {
             let r = p.radius[k];
@@ -39,9 +48,7 @@ impl<L: BondLaw> Solver<L> {
         }
         for r in &self.rollers {
             for k in 0..n {
-                let (dx, dy) = (p.x[k] - r.x, p.y[k] - r.y);
-                let lim = r.radius + p.radius[k] * 1.5;
-                if dx * dx + dy * dy <= lim * lim {
+                if (p.x[k] - r.x).abs() <= r.radius {
                     w2[k] += r.stiffness / p.mass[k];
                 }
             }

@@ -22,9 +22,8 @@ pub struct SpecimenStats {
     pub coordination: f64,
     /// Largest overlap after relaxation / smaller radius.
     pub max_overlap_ratio: f64,
-    /// Discs removed after packing: those outside the largest bonded cluster (loose discs in
-    /// pores, fragments) and those left with fewer than two bonds (they roll freely around a
-    /// neighbour, since bonds carry no moment). None of them carries load.
+    /// Discs removed after packing because they are outside the largest bonded cluster (loose
+    /// discs in pores and fragments; they carry no load).
     pub removed_discs: usize,
     /// Fraction of discs in the largest bonded cluster.
     pub largest_cluster_fraction: f64,
@@ -86,33 +85,9 @@ pub fn generate(spec: &PackingSpec, bond_gap_ratio: f64) -> Result<Specimen> {
             ),
         ));
     }
-    // Keep the largest cluster, then prune it to its 2-core: bonds carry no moment, so a disc
-    // held by a single bond rolls freely around its neighbour (a zero-stiffness mechanism).
-    let mut alive: Vec<bool> = (0..n).map(|k| uf.find(k) == root).collect();
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for &(a, b) in &bonds {
-        adj[a as usize].push(b);
-        adj[b as usize].push(a);
-    }
-    let mut degree: Vec<usize> = (0..n)
-        .map(|k| adj[k].iter().filter(|&&o| alive[o as usize]).count())
-        .collect();
-    let mut queue: Vec<usize> = (0..n).filter(|&k| alive[k] && degree[k] < 2).collect();
-    while let Some(k) = queue.pop() {
-        if !alive[k] {
-            continue;
-        }
-        alive[k] = false;
-        for &o in &adj[k] {
-            let o = o as usize;
-            if alive[o] {
-                degree[o] -= 1;
-                if degree[o] < 2 {
-                    queue.push(o);
-                }
-            }
-        }
-    }
+    // Keep the largest bonded cluster (loose discs in pores and detached fragments carry no
+    // load; a roller would only push them around).
+    let alive: Vec<bool> = (0..n).map(|k| uf.find(k) == root).collect();
     let mut new_id = vec![u32::MAX; n];
     let mut kept = 0u32;
     for k in 0..n {

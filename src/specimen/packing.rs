@@ -196,6 +196,17 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
         worst = w;
         iterations += it;
     }
+    // Stall breaker: relocate filler discs still overlapping beyond the tolerance to free spots
+    // (fillers are interchangeable, so the grading is unchanged), then relax again.
+    for _ in 0..4 {
+        if worst <= spec.overlap_tolerance {
+            break;
+        }
+        relocate_stuck_fillers(&mut x, &mut y, &radii, l, h, spec.overlap_tolerance, &mut rng);
+        let (w, it) = relax(&mut x, &mut y, &radii, l, h, spec.overlap_tolerance, 4000);
+        worst = w;
+        iterations += it;
+    }
     if worst > spec.overlap_tolerance {
         return Err(Error::sim(
             SimFailure::PackingFailed,
@@ -220,6 +231,41 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
         classes,
         iterations,
     })
+}
+
+/// Moves each smallest-size disc whose worst overlap exceeds `tol` to a random position where
+/// it overlaps nothing (up to 400 tries each).
+fn relocate_stuck_fillers(x: &mut [f64], y: &mut [f64], r: &[f64], l: f64, h: f64, tol: f64, rng: &mut ChaCha8Rng) {
+    let rmin = r.iter().cloned().fold(f64::INFINITY, f64::min);
+    let mut stuck = vec![false; x.len()];
+    for (a, b) in pairs_within(x, y, r, 0.0) {
+        let (a, b) = (a as usize, b as usize);
+        let d = ((x[b] - x[a]).powi(2) + (y[b] - y[a]).powi(2)).sqrt();
+        if r[a] + r[b] - d > tol * r[a].min(r[b]) {
+            for k in [a, b] {
+                if r[k] <= rmin * (1.0 + 1e-9) {
+                    stuck[k] = true;
+                }
+            }
+        }
+    }
+    for k in 0..x.len() {
+        if !stuck[k] {
+            continue;
+        }
+        for _ in 0..400 {
+            let px = rng.random_range(r[k]..=l - r[k]);
+            let py = rng.random_range(r[k]..=h - r[k]);
+            let free = (0..x.len()).all(|q| {
+                q == k || (x[q] - px).powi(2) + (y[q] - py).powi(2) >= (r[q] + r[k]).powi(2)
+            });
+            if free {
+                x[k] = px;
+                y[k] = py;
+                break;
+            }
+        }
+    }
 }
 
 /// Renumbers discs column by column of cells of side `cell` (y within a column), so that
@@ -248,7 +294,8 @@ fn relax(x: &mut [f64], y: &mut [f64], r: &[f64], l: f64, h: f64, tol: f64, budg
     let mut dx = vec![0.0; n];
     let mut dy = vec![0.0; n];
     let mut worst = f64::INFINITY;
-    let area: Vec<f64> = r.iter().map(|r| r * r).collect();
+    // Push weights by radius (not area): a coarse disc pressed on a filler at a wall must move too.
+    let area: Vec<f64> = r.to_vec();
     for it in 0..budget {
         let moved = (0..n).any(|k| (x[k] - ref_x[k]).powi(2) + (y[k] - ref_y[k]).powi(2) > 0.16 * skin * skin);
         if it == 0 || moved {
