@@ -10,6 +10,8 @@
 //! [`run::run_monotonic_scene`] chains them.
 
 #![warn(missing_docs)]
+// Structure-of-arrays kernels index several arrays by the same disc or bond id.
+#![allow(clippy::needless_range_loop)]
 
 pub mod cli;
 pub mod error;

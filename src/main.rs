@@ -1,7 +1,7 @@
 //! The `cemdem` command line.
 
-use clap::Parser;
 use cemdem::cli::{Cli, Command, bench, run};
+use clap::Parser;
 
 fn main() {
     let cli = Cli::parse();

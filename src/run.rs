@@ -43,7 +43,9 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
     let result = run_monotonic(&mut solver, &rig, &gauges, &program, progress)?;
     let want_cracks = scene.file.outputs.cracks_svg;
     let crack_list = want_cracks.then(|| cracks(&solver));
-    let picture = crack_list.as_ref().map(|c| picture(&solver, &rig, c.clone()));
+    let picture = crack_list
+        .as_ref()
+        .map(|c| picture(&solver, &rig, c.clone()));
     let peak = result.curve.get(result.peak_index);
     let summary = MonotonicSummary {
         scene: scene.path.display().to_string(),
@@ -82,7 +84,9 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
 fn picture(s: &Solver<DamagePlastic>, rig: &lab::Rig, cracks: Vec<Crack>) -> BeamPicture {
     let p = &s.particles;
     BeamPicture {
-        discs: (0..p.len()).map(|k| (p.x[k], p.y[k], p.radius[k])).collect(),
+        discs: (0..p.len())
+            .map(|k| (p.x[k], p.y[k], p.radius[k]))
+            .collect(),
         rollers: s.rollers.iter().map(|r| (r.x, r.y, r.radius)).collect(),
         cracks,
         length: rig.length,
@@ -99,15 +103,24 @@ pub fn write_monotonic_outputs(run: &MonotonicRun, scene: &Scene, out: &Path) ->
     if o.curve {
         write_curve(&dir.file("curve.csv"), &run.result.curve, &dims)?;
     }
-    let name = scene.path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = scene
+        .path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     if o.report_svg {
-        let title = format!("Monotonic four-point bending — {name}, seed {}", run.summary.seed);
+        let title = format!(
+            "Monotonic four-point bending — {name}, seed {}",
+            run.summary.seed
+        );
         write_stress_strain_svg(&dir.file("report.svg"), &run.result, &dims, &title)?;
     }
     if let Some(pic) = &run.picture {
         let title = format!(
-            "Crack pattern at the end of the test — {name}, seed {} ({} broken bonds)",
-            run.summary.seed, run.summary.broken_bonds
+            "Cracks at the end of the test — {name}, seed {}: {} cracked, {} broken bonds",
+            run.summary.seed,
+            pic.cracks.len(),
+            run.summary.broken_bonds
         );
         write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
     }

@@ -30,10 +30,16 @@ pub struct BenchArgs {
 /// Executes `cemdem bench`.
 pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     let scene = Scene::load(&a.scene)?;
-    println!("scene {}; {} steps × {} repeats, median", a.scene.display(), a.steps, a.repeats);
+    println!(
+        "scene {}; {} steps × {} repeats, median",
+        a.scene.display(),
+        a.steps,
+        a.repeats
+    );
     println!("threads | discs | bonds | ns/bond-step | ns/particle-step | steps/s");
     for &t in &a.threads {
-        let row = super::with_threads(t, || measure(&scene, a.steps, a.repeats)).map_err(Error::Other)??;
+        let row = super::with_threads(t, || measure(&scene, a.steps, a.repeats))
+            .map_err(Error::Other)??;
         println!(
             "{:>7} | {:>5} | {:>5} | {:>12.2} | {:>16.2} | {:>7.0}",
             rayon_threads(t),
@@ -48,7 +54,11 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
 }
 
 fn rayon_threads(t: usize) -> usize {
-    if t == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { t }
+    if t == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        t
+    }
 }
 
 /// (discs, bonds, ns per bond-step, ns per particle-step).
@@ -76,5 +86,10 @@ fn measure(scene: &Scene, steps: u64, repeats: usize) -> Result<(usize, usize, f
     times.sort_by(f64::total_cmp);
     let t = times[times.len() / 2];
     let (n, b) = (solver.particles.len(), solver.bonds.len());
-    Ok((n, b, t * 1e9 / (steps as f64 * b as f64), t * 1e9 / (steps as f64 * n as f64)))
+    Ok((
+        n,
+        b,
+        t * 1e9 / (steps as f64 * b as f64),
+        t * 1e9 / (steps as f64 * n as f64),
+    ))
 }

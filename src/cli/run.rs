@@ -35,7 +35,11 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
         scene = scene.with_seed(seed);
     }
     let threads = a.threads.unwrap_or(scene.file.numerics.threads);
-    let bar = if a.quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
     bar.set_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent:>3}% of max deflection, {elapsed} elapsed, ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),

@@ -101,7 +101,10 @@ pub struct OutputDir {
 impl OutputDir {
     /// Creates `<target>.partial` (replacing a stale one).
     pub fn create(target: &Path) -> Result<Self> {
-        let mut name = target.file_name().map(|n| n.to_os_string()).unwrap_or_else(|| "out".into());
+        let mut name = target
+            .file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_else(|| "out".into());
         name.push(".partial");
         let partial = target.with_file_name(name);
         if partial.exists() {

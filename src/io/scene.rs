@@ -241,7 +241,9 @@ impl Scene {
     pub fn parse(text: &str, path: &Path) -> Result<Self, InputError> {
         let name = path.display().to_string();
         let file: SceneFile = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
             let key = e
                 .span()
                 .map(|s| text[s.clone()].trim().to_string())
@@ -319,7 +321,10 @@ fn find_line(text: &str, section: &str, key: &str) -> Option<usize> {
     for (k, raw) in text.lines().enumerate() {
         let line = raw.trim();
         if line.starts_with('[') {
-            current = line.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            current = line
+                .trim_matches(|c| c == '[' || c == ']')
+                .trim()
+                .to_string();
             continue;
         }
         if current == section
@@ -358,7 +363,7 @@ impl Checker<'_> {
         } else {
             format!("must be in ({lo}, {hi})")
         };
-        Err(self.err(section, key, format!("{v}"), &allowed))
+        Err(self.err(section, key, format!("{v:?}"), &allowed))
     }
 
     /// Half-open interval [lo, hi).
@@ -366,7 +371,12 @@ impl Checker<'_> {
         if v.is_finite() && v >= lo && v < hi {
             return Ok(());
         }
-        Err(self.err(section, key, format!("{v}"), &format!("must be in [{lo}, {hi})")))
+        Err(self.err(
+            section,
+            key,
+            format!("{v:?}"),
+            &format!("must be in [{lo}, {hi})"),
+        ))
     }
 }
 
@@ -377,7 +387,13 @@ fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
     c.open("specimen", "length_mm", s.length_mm, 0.0, inf)?;
     c.open("specimen", "depth_mm", s.depth_mm, 0.0, inf)?;
     c.open("specimen", "thickness_mm", s.thickness_mm, 0.0, inf)?;
-    c.open("specimen", "filler_diameter_mm", s.filler_diameter_mm, 0.0, inf)?;
+    c.open(
+        "specimen",
+        "filler_diameter_mm",
+        s.filler_diameter_mm,
+        0.0,
+        inf,
+    )?;
     c.open("specimen", "max_diameter_mm", s.max_diameter_mm, 0.0, inf)?;
     if s.max_diameter_mm < s.filler_diameter_mm {
         return Err(c.err(
@@ -396,19 +412,67 @@ fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
         ));
     }
     c.open("specimen", "porosity", s.porosity, 0.0, 0.5)?;
-    c.open("specimen", "overlap_tolerance", s.overlap_tolerance, 0.0, 0.2)?;
+    c.open(
+        "specimen",
+        "overlap_tolerance",
+        s.overlap_tolerance,
+        0.0,
+        0.2,
+    )?;
     c.open("specimen", "bond_gap_ratio", s.bond_gap_ratio, 0.0, 1.0)?;
 
     let m = &f.material;
-    c.open("material", "contact_modulus_gpa", m.contact_modulus_gpa, 0.0, inf)?;
+    c.open(
+        "material",
+        "contact_modulus_gpa",
+        m.contact_modulus_gpa,
+        0.0,
+        inf,
+    )?;
     c.open("material", "stiffness_ratio", m.stiffness_ratio, 0.0, inf)?;
-    c.open("material", "tensile_strength_kpa", m.tensile_strength_kpa, 0.0, inf)?;
+    c.open(
+        "material",
+        "tensile_strength_kpa",
+        m.tensile_strength_kpa,
+        0.0,
+        inf,
+    )?;
     c.open("material", "cohesion_kpa", m.cohesion_kpa, 0.0, inf)?;
-    c.open("material", "softening_normal_mm", m.softening_normal_mm, 0.0, inf)?;
-    c.open("material", "softening_shear_mm", m.softening_shear_mm, 0.0, inf)?;
-    c.from("material", "friction_angle_deg", m.friction_angle_deg, 0.0, 90.0)?;
-    c.open("material", "dilation_angle_deg", m.dilation_angle_deg, 0.0, 90.0)?;
-    c.open("material", "bulk_density_kg_m3", m.bulk_density_kg_m3, 0.0, inf)?;
+    c.open(
+        "material",
+        "softening_normal_mm",
+        m.softening_normal_mm,
+        0.0,
+        inf,
+    )?;
+    c.open(
+        "material",
+        "softening_shear_mm",
+        m.softening_shear_mm,
+        0.0,
+        inf,
+    )?;
+    c.from(
+        "material",
+        "friction_angle_deg",
+        m.friction_angle_deg,
+        0.0,
+        90.0,
+    )?;
+    c.open(
+        "material",
+        "dilation_angle_deg",
+        m.dilation_angle_deg,
+        0.0,
+        90.0,
+    )?;
+    c.open(
+        "material",
+        "bulk_density_kg_m3",
+        m.bulk_density_kg_m3,
+        0.0,
+        inf,
+    )?;
     c.open("material", "bond_width_ratio", m.bond_width_ratio, 0.0, inf)?;
     let limit = m.tensile_strength_kpa * m.friction_angle_deg.to_radians().tan();
     if m.cohesion_kpa <= limit {

@@ -1,11 +1,21 @@
-//! Crack pattern: broken bonds with where, when and how they failed. Computed on request
-//! from the bond records (the solver keeps only the break step and mode per bond).
+//! Crack pattern: cracked (D ≥ 0.5) and broken bonds with where, when and how they failed.
+//! Computed on request from the bond records (the solver keeps only two steps per bond).
 
 use serde::Serialize;
 
-use crate::solver::{BondLaw, BondStatus, Solver};
+use crate::solver::{BondLaw, Solver};
 
-/// One broken bond.
+/// Dominant failure mode of a cracked bond.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CrackMode {
+    /// Plastic opening (mode I) contributed most of the damage variable κ.
+    Tension,
+    /// Plastic slip (mode II) contributed most of κ.
+    Shear,
+}
+
+/// One cracked bond.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Crack {
     /// Contact point x at the end of the test (m).
@@ -20,19 +30,23 @@ pub struct Crack {
     pub xj: f64,
     /// Centre of disc j (m).
     pub yj: f64,
-    /// Step of failure.
+    /// Step at which the damage reached 0.5.
     pub step: u32,
     /// Tension (mode I dominated) or shear.
-    pub mode: BondStatus,
+    pub mode: CrackMode,
+    /// Damage at the end of the test.
+    pub damage: f64,
+    /// True if the bond broke (D ≥ D_break) and is now a frictional contact.
+    pub broken: bool,
 }
 
-/// Broken bonds, in the order they broke (ties by bond index).
+/// Cracked bonds, in the order they cracked (ties by bond index).
 pub fn cracks<L: BondLaw>(s: &Solver<L>) -> Vec<Crack> {
     let p = &s.particles;
     let mut out: Vec<Crack> = s
         .bonds
         .iter()
-        .filter(|b| !b.is_intact())
+        .filter(|b| b.cracked_step != u32::MAX)
         .map(|b| {
             let (i, j) = (b.i as usize, b.j as usize);
             let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
@@ -45,8 +59,14 @@ pub fn cracks<L: BondLaw>(s: &Solver<L>) -> Vec<Crack> {
                 yi: p.y[i],
                 xj: p.x[j],
                 yj: p.y[j],
-                step: b.broken_step,
-                mode: b.status,
+                step: b.cracked_step,
+                mode: if b.state.kappa_normal >= 0.5 * b.state.kappa {
+                    CrackMode::Tension
+                } else {
+                    CrackMode::Shear
+                },
+                damage: b.state.damage,
+                broken: !b.is_intact(),
             }
         })
         .collect();

@@ -60,7 +60,10 @@ impl Gauges {
         let half = 0.05 * rig.span;
         let pick = |xc: f64| -> Vec<u32> {
             (0..p.len())
-                .filter(|&k| (p.x[k] - xc).abs() <= half && (p.y[k] - 0.5 * rig.depth).abs() <= 0.25 * rig.depth)
+                .filter(|&k| {
+                    (p.x[k] - xc).abs() <= half
+                        && (p.y[k] - 0.5 * rig.depth).abs() <= 0.25 * rig.depth
+                })
                 .map(|k| k as u32)
                 .collect()
         };
@@ -75,7 +78,10 @@ impl Gauges {
     /// Mid-span deflection δ relative to the supports (m), positive downward.
     pub fn deflection(&self, p: &Particles) -> f64 {
         let mean = |set: &[u32]| {
-            set.iter().map(|&k| p.y[k as usize] - p.y0[k as usize]).sum::<f64>() / set.len().max(1) as f64
+            set.iter()
+                .map(|&k| p.y[k as usize] - p.y0[k as usize])
+                .sum::<f64>()
+                / set.len().max(1) as f64
         };
         0.5 * (mean(&self.left) + mean(&self.right)) - mean(&self.mid)
     }
@@ -91,14 +97,19 @@ impl Gauges {
 /// λ̄ E0 t_z (the bond rule kn0 A for a disc against an equal disc).
 pub fn install_rollers<L: BondLaw>(s: &mut Solver<L>, rig: &Rig) {
     let p = &s.particles;
-    let stiffness = s.law.params().contact_modulus * s.numerics.thickness * s.numerics.bond_width_ratio;
+    let stiffness =
+        s.law.params().contact_modulus * s.numerics.thickness * s.numerics.bond_width_ratio;
     let rr = rig.roller_radius;
     let touch = |xr: f64, below: bool| -> f64 {
         let over = (0..p.len()).filter(|&k| (p.x[k] - xr).abs() <= rr);
         if below {
-            over.map(|k| p.y[k] - p.radius[k]).fold(f64::INFINITY, f64::min) - rr
+            over.map(|k| p.y[k] - p.radius[k])
+                .fold(f64::INFINITY, f64::min)
+                - rr
         } else {
-            over.map(|k| p.y[k] + p.radius[k]).fold(f64::NEG_INFINITY, f64::max) + rr
+            over.map(|k| p.y[k] + p.radius[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+                + rr
         }
     };
     let (sup, load) = rig.roller_x();

@@ -5,7 +5,7 @@ pub mod four_point;
 pub mod monotonic;
 pub mod reduction;
 
-pub use cracks::{Crack, cracks};
+pub use cracks::{Crack, CrackMode, cracks};
 pub use four_point::{Gauges, Rig};
 pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
 pub use reduction::BeamDims;
@@ -37,7 +37,8 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
     let spec = scene.packing_spec();
     let specimen = generate(&spec, f.specimen.bond_gap_ratio)?;
     let thickness = f.specimen.thickness_mm * 1e-3;
-    let density = f.material.bulk_density_kg_m3 / (1.0 - specimen.stats.porosity) * f.numerics.density_scale;
+    let density =
+        f.material.bulk_density_kg_m3 / (1.0 - specimen.stats.porosity) * f.numerics.density_scale;
     let pk = &specimen.packing;
     let particles = Particles::from_discs(&pk.x, &pk.y, &pk.r, density, thickness);
     let numerics = Numerics {

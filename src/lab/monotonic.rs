@@ -77,7 +77,8 @@ pub fn run_monotonic<L: BondLaw>(
     progress: &mut dyn FnMut(f64),
 ) -> Result<MonotonicResult> {
     let dt = s.numerics.dt;
-    let max_steps = (3.0 * (prog.max_deflection / prog.roller_speed + prog.ramp) / dt) as u64 + 1000;
+    let max_steps =
+        (3.0 * (prog.max_deflection / prog.roller_speed + prog.ramp) / dt) as u64 + 1000;
     let mut curve = Vec::new();
     let (mut peak_load, mut peak_index) = (0.0f64, 0usize);
     let mut energy_ratio = 0.0;
@@ -87,12 +88,17 @@ pub fn run_monotonic<L: BondLaw>(
     let stop_reason;
     loop {
         let t = s.step_count as f64 * dt;
-        let v = prog.roller_speed * if prog.ramp > 0.0 { (t / prog.ramp).min(1.0) } else { 1.0 };
+        let v = prog.roller_speed
+            * if prog.ramp > 0.0 {
+                (t / prog.ramp).min(1.0)
+            } else {
+                1.0
+            };
         s.rollers[2].vy = -v;
         s.rollers[3].vy = -v;
         s.step();
         travel += v * dt;
-        if s.step_count % prog.record_every != 0 {
+        if !s.step_count.is_multiple_of(prog.record_every) {
             if s.step_count > max_steps {
                 stop_reason = StopReason::MaxDeflection;
                 break;
@@ -133,7 +139,8 @@ pub fn run_monotonic<L: BondLaw>(
         }
         progress((d / prog.max_deflection).clamp(0.0, 1.0));
         // A softening branch needs damage: early dynamic load oscillations are not a peak.
-        let past_peak = curve.len() - 1 > peak_index && peak_load > 0.0 && d > curve[peak_index].deflection;
+        let past_peak =
+            curve.len() - 1 > peak_index && peak_load > 0.0 && d > curve[peak_index].deflection;
         if past_peak && p < prog.stop_load_ratio * peak_load && s.broken_bonds() > 0 {
             stop_reason = StopReason::PostPeakDrop;
             break;

@@ -6,8 +6,7 @@ use plotters::prelude::*;
 
 use super::plot_err;
 use crate::error::Result;
-use crate::lab::Crack;
-use crate::solver::BondStatus;
+use crate::lab::{Crack, CrackMode};
 
 /// Discs and rollers to draw (m).
 #[derive(Debug, Clone, Default)]
@@ -16,7 +15,7 @@ pub struct BeamPicture {
     pub discs: Vec<(f64, f64, f64)>,
     /// Rollers (x, y, r).
     pub rollers: Vec<(f64, f64, f64)>,
-    /// Broken bonds.
+    /// Cracked and broken bonds.
     pub cracks: Vec<Crack>,
     /// Beam length (m).
     pub length: f64,
@@ -24,7 +23,8 @@ pub struct BeamPicture {
     pub depth: f64,
 }
 
-/// Writes `cracks.svg`: x and y in mm, discs grey, bonds broken in tension red, in shear blue.
+/// Writes `cracks.svg`: x and y in mm, discs grey; cracked bonds (D ≥ 0.5) as thin marks and
+/// broken bonds as thick ones, red for tension and blue for shear.
 pub fn write_cracks_svg(path: &Path, pic: &BeamPicture, title: &str) -> Result<()> {
     let (lmm, hmm) = (pic.length * 1e3, pic.depth * 1e3);
     let margin_mm = 12.0;
@@ -52,34 +52,76 @@ pub fn write_cracks_svg(path: &Path, pic: &BeamPicture, title: &str) -> Result<(
     let px = |r: f64| ((r * 1e3 * scale).round() as i32).max(1);
     let grey = RGBColor(150, 150, 150);
     chart
-        .draw_series(pic.discs.iter().map(|&(x, y, r)| Circle::new((x * 1e3, y * 1e3), px(r), grey.stroke_width(1))))
+        .draw_series(
+            pic.discs
+                .iter()
+                .map(|&(x, y, r)| Circle::new((x * 1e3, y * 1e3), px(r), grey.stroke_width(1))),
+        )
         .map_err(plot_err)?;
     chart
-        .draw_series(pic.rollers.iter().map(|&(x, y, r)| Circle::new((x * 1e3, y * 1e3), px(r), BLACK.filled())))
+        .draw_series(
+            pic.rollers
+                .iter()
+                .map(|&(x, y, r)| Circle::new((x * 1e3, y * 1e3), px(r), BLACK.filled())),
+        )
         .map_err(plot_err)?;
     let tension = RGBColor(220, 30, 30);
     let shear = RGBColor(30, 60, 220);
-    let series = |mode: BondStatus| {
-        pic.cracks.iter().filter(move |c| c.mode == mode).map(|c| {
-            // A short segment across the contact, perpendicular to the bond axis.
-            let (dx, dy) = (c.xj - c.xi, c.yj - c.yi);
-            let l = (dx * dx + dy * dy).sqrt().max(1e-12);
-            let half = 0.35 * l * 1e3;
-            let (tx, ty) = (-dy / l * half, dx / l * half);
-            let (x, y) = (c.x * 1e3, c.y * 1e3);
-            ((x - tx, y - ty), (x + tx, y + ty))
-        })
+    let series = |mode: CrackMode, broken: bool| {
+        pic.cracks
+            .iter()
+            .filter(move |c| c.mode == mode && c.broken == broken)
+            .map(|c| {
+                // A short segment across the contact, perpendicular to the bond axis.
+                let (dx, dy) = (c.xj - c.xi, c.yj - c.yi);
+                let l = (dx * dx + dy * dy).sqrt().max(1e-12);
+                let half = 0.35 * l * 1e3;
+                let (tx, ty) = (-dy / l * half, dx / l * half);
+                let (x, y) = (c.x * 1e3, c.y * 1e3);
+                ((x - tx, y - ty), (x + tx, y + ty))
+            })
     };
-    chart
-        .draw_series(series(BondStatus::BrokenTension).map(|(a, b)| PathElement::new(vec![a, b], tension.stroke_width(3))))
-        .map_err(plot_err)?
-        .label("bond broken in tension")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], tension.stroke_width(3)));
-    chart
-        .draw_series(series(BondStatus::BrokenShear).map(|(a, b)| PathElement::new(vec![a, b], shear.stroke_width(3))))
-        .map_err(plot_err)?
-        .label("bond broken in shear")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], shear.stroke_width(3)));
+    for (mode, broken, colour, width, label) in [
+        (
+            CrackMode::Tension,
+            false,
+            tension,
+            1,
+            "cracked in tension (D ≥ 0.5)",
+        ),
+        (
+            CrackMode::Shear,
+            false,
+            shear,
+            1,
+            "cracked in shear (D ≥ 0.5)",
+        ),
+        (
+            CrackMode::Tension,
+            true,
+            tension,
+            4,
+            "broken in tension (D ≥ 0.99)",
+        ),
+        (
+            CrackMode::Shear,
+            true,
+            shear,
+            4,
+            "broken in shear (D ≥ 0.99)",
+        ),
+    ] {
+        chart
+            .draw_series(
+                series(mode, broken)
+                    .map(move |(a, b)| PathElement::new(vec![a, b], colour.stroke_width(width))),
+            )
+            .map_err(plot_err)?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
+            });
+    }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.9))

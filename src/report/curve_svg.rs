@@ -9,11 +9,21 @@ use crate::error::Result;
 use crate::lab::{BeamDims, MonotonicResult};
 
 /// Writes `report.svg`: flexural stress (MPa) against flexural strain (µε), peak marked.
-pub fn write_stress_strain_svg(path: &Path, r: &MonotonicResult, dims: &BeamDims, title: &str) -> Result<()> {
+pub fn write_stress_strain_svg(
+    path: &Path,
+    r: &MonotonicResult,
+    dims: &BeamDims,
+    title: &str,
+) -> Result<()> {
     let pts: Vec<(f64, f64)> = r
         .curve
         .iter()
-        .map(|c| (dims.flexural_strain(c.deflection) * 1e6, dims.flexural_stress(c.load) * 1e-6))
+        .map(|c| {
+            (
+                dims.flexural_strain(c.deflection) * 1e6,
+                dims.flexural_stress(c.load) * 1e-6,
+            )
+        })
         .collect();
     let xmax = pts.iter().map(|p| p.0).fold(1e-9, f64::max) * 1.05;
     let ymax = pts.iter().map(|p| p.1).fold(1e-9, f64::max) * 1.15;

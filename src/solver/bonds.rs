@@ -3,6 +3,11 @@
 
 use super::cohesive::BondState;
 
+/// Damage at which a bond counts as a micro-crack in crack outputs (half its stiffness lost).
+/// With the seed paper's ductile softening (u_c ≫ elastic opening) bonds approach D = 1 only
+/// slowly, so the crack pattern shows cracked (D ≥ 0.5) as well as broken (D ≥ 0.99) bonds.
+pub const CRACK_DAMAGE: f64 = 0.5;
+
 /// What a bond currently is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -24,6 +29,8 @@ pub struct Bond {
     pub j: u32,
     /// Step at which the bond broke (`u32::MAX` while intact).
     pub broken_step: u32,
+    /// Step at which the damage first reached [`CRACK_DAMAGE`] (`u32::MAX` before).
+    pub cracked_step: u32,
     /// Current status.
     pub status: BondStatus,
     /// Centre distance at bonding L0 (m); the bond is stress-free there.

@@ -136,13 +136,7 @@ fn plastic_return(
     st.kappa += lambda * c_kappa;
     st.kappa_normal += lambda * c_kappa_n;
     st.damage = 1.0 - (-st.kappa).exp();
-    let (sigma, tau) = elastic_stress(
-        kn,
-        ks,
-        e_n - lambda * ms,
-        e_s - lambda * mt,
-        st.damage,
-    );
+    let (sigma, tau) = elastic_stress(kn, ks, e_n - lambda * ms, e_s - lambda * mt, st.damage);
     Stress {
         sigma,
         tau,
@@ -196,7 +190,14 @@ fn solve_decreasing(f: impl Fn(f64) -> (f64, f64), scale: f64) -> f64 {
 /// `u_s` the total shear displacement and `slip` the accumulated sliding (updated).
 /// Returns (σ, τ) with σ ≤ 0 and |τ| ≤ μ|σ|.
 #[inline]
-pub fn update_friction(kn: f64, ks: f64, mu: f64, e_n: f64, u_s: f64, slip: &mut f64) -> (f64, f64) {
+pub fn update_friction(
+    kn: f64,
+    ks: f64,
+    mu: f64,
+    e_n: f64,
+    u_s: f64,
+    slip: &mut f64,
+) -> (f64, f64) {
     if e_n >= 0.0 {
         *slip = u_s;
         return (0.0, 0.0);
@@ -240,7 +241,11 @@ mod tests {
             } else {
                 p.tensile_strength * (-(u - uy) / p.softening_normal).exp()
             };
-            assert!(rel(s.sigma, expect) <= 1e-6, "u={u} σ={} expected {expect}", s.sigma);
+            assert!(
+                rel(s.sigma, expect) <= 1e-6,
+                "u={u} σ={} expected {expect}",
+                s.sigma
+            );
             if u > uy {
                 assert!(rel(st.plastic_normal, u - uy) <= 1e-6);
                 let d = 1.0 - (-(u - uy) / p.softening_normal).exp();
@@ -279,7 +284,11 @@ mod tests {
             * (1.0 - (-30.0f64).exp());
         assert!(rel(w_diss, g_i) <= 1e-6, "dissipated {w_diss} vs {g_i}");
         // T6: energy balance external = stored + dissipated.
-        assert!(rel(w_ext, stored + w_diss) <= 1e-6, "{w_ext} vs {}", stored + w_diss);
+        assert!(
+            rel(w_ext, stored + w_diss) <= 1e-6,
+            "{w_ext} vs {}",
+            stored + w_diss
+        );
     }
 
     #[test]
@@ -393,12 +402,16 @@ mod tests {
         let p = params();
         for d in [0.0, 0.3, 0.9] {
             let s = 1.0 - d;
-            assert!(p.yield_function(s * p.tensile_strength, 0.0, d).abs() <= 1e-6 * p.tensile_strength);
+            assert!(
+                p.yield_function(s * p.tensile_strength, 0.0, d).abs() <= 1e-6 * p.tensile_strength
+            );
             let tau0 = s * p.shear_strength_at_zero_normal();
             assert!(p.yield_function(0.0, tau0, d).abs() <= 1e-6 * p.tensile_strength);
             // Asymptotic slope tanφ.
             let (s1, s2) = (-1e9, -2e9);
-            let t = |sg: f64| ((s * p.cohesion - sg * p.tan_friction).powi(2) - (s * p.a0).powi(2)).sqrt();
+            let t = |sg: f64| {
+                ((s * p.cohesion - sg * p.tan_friction).powi(2) - (s * p.a0).powi(2)).sqrt()
+            };
             assert!(rel((t(s2) - t(s1)) / (s1 - s2), p.tan_friction) <= 1e-6);
         }
         // Seed values (contact_model.md §4.3): a0 = 47.07 kPa, τ0 = 57.10 kPa.
@@ -417,7 +430,11 @@ mod tests {
         let n = 400_000;
         for k in 1..=n {
             let x = k as f64 / n as f64;
-            let path = if x < 0.8 { x / 0.8 } else { 1.0 - (x - 0.8) / 0.2 * 0.9 };
+            let path = if x < 0.8 {
+                x / 0.8
+            } else {
+                1.0 - (x - 0.8) / 0.2 * 0.9
+            };
             let (un, us) = (path * 6e-6, path * 8e-6);
             let b = st;
             let s = update_bond(&p, KN, un, us, &mut st);
@@ -431,17 +448,32 @@ mod tests {
                 + y * (st.damage - b.damage);
             (un0, us0, s0, t0) = (un, us, s.sigma, s.tau);
         }
-        assert!(st.damage > 0.1, "path should damage the bond, D = {}", st.damage);
+        assert!(
+            st.damage > 0.1,
+            "path should damage the bond, D = {}",
+            st.damage
+        );
         let (en, es) = (un0 - st.plastic_normal, us0 - st.plastic_shear);
         let dd = 1.0 - st.damage;
-        let stored = if en > 0.0 { 0.5 * dd * KN * en * en } else { 0.5 * KN * en * en } + 0.5 * dd * ks * es * es;
-        assert!(rel(w_ext, stored + w_diss) <= 1e-6, "{w_ext} vs {}", stored + w_diss);
+        let stored = if en > 0.0 {
+            0.5 * dd * KN * en * en
+        } else {
+            0.5 * KN * en * en
+        } + 0.5 * dd * ks * es * es;
+        assert!(
+            rel(w_ext, stored + w_diss) <= 1e-6,
+            "{w_ext} vs {}",
+            stored + w_diss
+        );
     }
 
     #[test]
     fn friction_is_compression_only() {
         let mut slip = 0.0;
-        assert_eq!(update_friction(KN, KN / 2.4, 0.36, 1e-6, 3e-6, &mut slip), (0.0, 0.0));
+        assert_eq!(
+            update_friction(KN, KN / 2.4, 0.36, 1e-6, 3e-6, &mut slip),
+            (0.0, 0.0)
+        );
         assert_eq!(slip, 3e-6);
     }
 }

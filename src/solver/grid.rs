@@ -15,9 +15,15 @@ pub fn pairs_within(x: &[f64], y: &[f64], r: &[f64], reach: f64) -> Vec<(u32, u3
     radii.sort_by(f64::total_cmp);
     // Small discs: up to 4× the median radius.
     let small_radius = (4.0 * radii[n / 2]).min(radii[n - 1]);
-    let cell = 2.0 * small_radius + reach;
     let (xmin, xmax) = bounds(x);
     let (ymin, ymax) = bounds(y);
+    if !(xmax - xmin).is_finite() || !(ymax - ymin).is_finite() {
+        // A diverged state has no meaningful neighbours; the caller's guard reports it.
+        return Vec::new();
+    }
+    // Cap the grid at about 4 cells per disc, whatever the spread of the discs.
+    let cap = ((xmax - xmin) * (ymax - ymin) / (4.0 * n as f64)).sqrt();
+    let cell = (2.0 * small_radius + reach).max(cap);
     let nx = (((xmax - xmin) / cell).floor() as usize + 1).max(1);
     let ny = (((ymax - ymin) / cell).floor() as usize + 1).max(1);
     let cell_of = |xi: f64, yi: f64| -> (usize, usize) {
@@ -113,7 +119,9 @@ pub fn pairs_within(x: &[f64], y: &[f64], r: &[f64], reach: f64) -> Vec<(u32, u3
 
 fn bounds(v: &[f64]) -> (f64, f64) {
     v.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &a| (lo.min(a), hi.max(a)))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &a| {
+            (lo.min(a), hi.max(a))
+        })
 }
 
 #[cfg(test)]
@@ -128,7 +136,13 @@ mod tests {
         let x: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..0.2)).collect();
         let y: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..0.05)).collect();
         let r: Vec<f64> = (0..n)
-            .map(|k| if k % 50 == 0 { 0.008 } else { rng.random_range(0.0005..0.0015) })
+            .map(|k| {
+                if k % 50 == 0 {
+                    0.008
+                } else {
+                    rng.random_range(0.0005..0.0015)
+                }
+            })
             .collect();
         let reach = 2e-4;
         let fast = pairs_within(&x, &y, &r, reach);

@@ -89,6 +89,7 @@ impl<L: BondLaw> Solver<L> {
                     i,
                     j,
                     broken_step: u32::MAX,
+                    cracked_step: u32::MAX,
                     status: BondStatus::Intact,
                     rest_length: (dx * dx + dy * dy).sqrt(),
                     kn: prm.normal_stiffness(ri, rj),
@@ -100,7 +101,12 @@ impl<L: BondLaw> Solver<L> {
             })
             .collect();
         let n = particles.len();
-        let skin = 0.25 * particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let skin = 0.25
+            * particles
+                .radius
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min);
         Self {
             extras: vec![L::Extra::default(); bonds.len()],
             bond_incidence: Incidence::build(n, pairs.iter().copied()),
@@ -137,11 +143,15 @@ impl<L: BondLaw> Solver<L> {
                 let s = 1.0 - b.state.damage;
                 (if e_n > 0.0 { s * b.kn } else { b.kn }, s * ks)
             } else {
-                (if e_n > 0.0 { 0.0 } else { b.kn }, if e_n > 0.0 { 0.0 } else { ks })
+                (
+                    if e_n > 0.0 { 0.0 } else { b.kn },
+                    if e_n > 0.0 { 0.0 } else { ks },
+                )
             };
             e += 0.5 * b.area * (kn_eff * e_n * e_n + ks_eff * e_s * e_s);
             if self.numerics.bond_bending && b.is_intact() {
-                let kb = (1.0 - b.state.damage) * b.kn * bond_inertia(b.area, self.numerics.thickness);
+                let kb =
+                    (1.0 - b.state.damage) * b.kn * bond_inertia(b.area, self.numerics.thickness);
                 e += 0.5 * kb * b.rotation * b.rotation;
             }
         }

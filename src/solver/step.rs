@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use super::bonds::{Bond, BondStatus, Incidence, PairForce};
+use super::bonds::{Bond, BondStatus, CRACK_DAMAGE, Incidence, PairForce};
 use super::cohesive::update_friction;
 use super::kinematics::{pair_force, pair_kinematics};
 use super::law::BondLaw;
@@ -19,7 +19,10 @@ impl<L: BondLaw> Solver<L> {
         let step = self.step_count.min(u32::MAX as u64 - 1) as u32;
         let law = &self.law;
         let p = &self.particles;
-        let bending = self.numerics.bond_bending.then_some(self.numerics.thickness);
+        let bending = self
+            .numerics
+            .bond_bending
+            .then_some(self.numerics.thickness);
 
         // 1. Bond forces, one slot per bond; rayon hands out chunks, each a plain loop.
         self.bonds
@@ -33,7 +36,7 @@ impl<L: BondLaw> Solver<L> {
             });
 
         // 2. Frictional contacts of unbonded pairs.
-        if self.step_count % 10 == 0 && self.contacts.needs_rebuild(p) {
+        if self.step_count.is_multiple_of(10) && self.contacts.needs_rebuild(p) {
             self.contacts.rebuild(p, &self.bond_pairs);
         }
         let prm = *law.params();
@@ -118,8 +121,13 @@ fn bond_force<L: BondLaw>(
     let prm = law.params();
     let (sigma, tau) = if b.is_intact() {
         let s = law.update(b.kn, u_n, b.shear, &mut b.state, extra);
-        if b.state.damage >= prm.break_damage {
-            break_bond(b, step);
+        if s.plastic {
+            if b.cracked_step == u32::MAX && b.state.damage >= CRACK_DAMAGE {
+                b.cracked_step = step;
+            }
+            if b.state.damage >= prm.break_damage {
+                break_bond(b, step);
+            }
         }
         (s.sigma, s.tau)
     } else {

@@ -28,7 +28,11 @@ impl<L: BondLaw> Solver<L> {
         for &(i, j) in &self.contacts.pairs {
             let (i, j) = (i as usize, j as usize);
             let (ri, rj) = (p.radius[i], p.radius[j]);
-            add(i, j, prm.normal_stiffness(ri, rj) * bond_area(ri, rj, self.numerics));
+            add(
+                i,
+                j,
+                prm.normal_stiffness(ri, rj) * bond_area(ri, rj, self.numerics),
+            );
         }
         if self.numerics.bond_bending {
             for b in &self.bonds {

@@ -52,7 +52,12 @@ impl Grading {
                 continue;
             }
             if cells.len() != 2 {
-                return Err(err(line_no, "row", &format!("`{line}`"), "two cells: sieve_mm,passing_pct"));
+                return Err(err(
+                    line_no,
+                    "row",
+                    &format!("`{line}`"),
+                    "two cells: sieve_mm,passing_pct",
+                ));
             }
             let size: f64 = cells[0]
                 .parse()
@@ -80,7 +85,12 @@ impl Grading {
         rows.sort_by(|a, b| a.0.total_cmp(&b.0));
         for w in rows.windows(2) {
             if w[1].0 == w[0].0 {
-                return Err(err(w[1].2, "sieve_mm", &format!("{}", w[1].0 * 1e3), "each sieve once"));
+                return Err(err(
+                    w[1].2,
+                    "sieve_mm",
+                    &format!("{}", w[1].0 * 1e3),
+                    "each sieve once",
+                ));
             }
             if w[1].1 < w[0].1 {
                 return Err(err(
@@ -134,7 +144,12 @@ impl Grading {
     /// the whole grading). Mass passing `d_min` is not included (it becomes filler).
     pub fn classes(&self, d_min: f64, d_max: f64) -> Vec<(f64, f64, f64)> {
         let mut edges: Vec<f64> = vec![d_min];
-        edges.extend(self.sieves.iter().copied().filter(|&s| s > d_min && s < d_max));
+        edges.extend(
+            self.sieves
+                .iter()
+                .copied()
+                .filter(|&s| s > d_min && s < d_max),
+        );
         edges.push(d_max);
         edges
             .windows(2)
@@ -150,7 +165,11 @@ mod tests {
 
     #[test]
     fn parses_and_interpolates() {
-        let g = Grading::parse("# c\nsieve_mm,passing_pct\n19,100\n1,20\n4.75,50\n", "g.csv").unwrap();
+        let g = Grading::parse(
+            "# c\nsieve_mm,passing_pct\n19,100\n1,20\n4.75,50\n",
+            "g.csv",
+        )
+        .unwrap();
         assert_eq!(g.sieves.len(), 3);
         assert!((g.passing_at(1e-3) - 0.2).abs() < 1e-12);
         assert!((g.passing_at(19e-3) - 1.0).abs() < 1e-12);

@@ -96,11 +96,19 @@ pub fn generate(spec: &PackingSpec, bond_gap_ratio: f64) -> Result<Specimen> {
             kept += 1;
         }
     }
-    let keep = |v: &[f64]| -> Vec<f64> { (0..n).filter(|&k| new_id[k] != u32::MAX).map(|k| v[k]).collect() };
+    let keep = |v: &[f64]| -> Vec<f64> {
+        (0..n)
+            .filter(|&k| new_id[k] != u32::MAX)
+            .map(|k| v[k])
+            .collect()
+    };
     packing.x = keep(&packing.x);
     packing.y = keep(&packing.y);
     let solid_before: f64 = packing.r.iter().map(|r| std::f64::consts::PI * r * r).sum();
-    let removed_r: Vec<f64> = (0..n).filter(|&k| new_id[k] == u32::MAX).map(|k| packing.r[k]).collect();
+    let removed_r: Vec<f64> = (0..n)
+        .filter(|&k| new_id[k] == u32::MAX)
+        .map(|k| packing.r[k])
+        .collect();
     packing.r = keep(&packing.r);
     for r in &removed_r {
         if let Some(c) = packing

@@ -78,7 +78,10 @@ pub fn disc_sizes(spec: &PackingSpec, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<Si
     let mut sizes = Vec::new();
     let mut classes = Vec::new();
     let mut coarse_area = 0.0;
-    for (lo, hi, frac) in spec.grading.classes(spec.filler_diameter, spec.max_diameter) {
+    for (lo, hi, frac) in spec
+        .grading
+        .classes(spec.filler_diameter, spec.max_diameter)
+    {
         let target = frac * solid;
         let dist = Uniform::new_inclusive(lo, hi).expect("class bounds ordered");
         let mut area = 0.0;
@@ -100,7 +103,9 @@ pub fn disc_sizes(spec: &PackingSpec, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<Si
             count,
         });
     }
-    let fill = ((solid - coarse_area) / disc_area(spec.filler_diameter)).round().max(0.0) as usize;
+    let fill = ((solid - coarse_area) / disc_area(spec.filler_diameter))
+        .round()
+        .max(0.0) as usize;
     sizes.extend(std::iter::repeat_n(spec.filler_diameter, fill));
     classes.insert(
         0,
@@ -121,7 +126,10 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
     let radii: Vec<f64> = diameters.iter().map(|d| 0.5 * d).collect();
     let n = radii.len();
     if n < 2 {
-        return Err(Error::sim(SimFailure::PackingFailed, "fewer than two discs"));
+        return Err(Error::sim(
+            SimFailure::PackingFailed,
+            "fewer than two discs",
+        ));
     }
     let (l, h) = (spec.length, spec.depth);
     let s0 = 0.7;
@@ -131,7 +139,10 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
     let mut y = Vec::with_capacity(n);
     let small_max = radii[n - 1] * 4.0;
     let cell = 2.0 * small_max * s0;
-    let (nx, ny) = ((l / cell).ceil() as usize + 1, (h / cell).ceil() as usize + 1);
+    let (nx, ny) = (
+        (l / cell).ceil() as usize + 1,
+        (h / cell).ceil() as usize + 1,
+    );
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
     let mut large: Vec<u32> = Vec::new();
     let cell_of = |px: f64, py: f64| {
@@ -191,7 +202,11 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
             r_cur[k] = s * radii[k];
         }
         let budget = if stage == stages { 6000 } else { 300 };
-        let tol = if stage == stages { spec.overlap_tolerance } else { 4.0 * spec.overlap_tolerance };
+        let tol = if stage == stages {
+            spec.overlap_tolerance
+        } else {
+            4.0 * spec.overlap_tolerance
+        };
         let (w, it) = relax(&mut x, &mut y, &r_cur, l, h, tol, budget);
         worst = w;
         iterations += it;
@@ -202,7 +217,15 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
         if worst <= spec.overlap_tolerance {
             break;
         }
-        relocate_stuck_fillers(&mut x, &mut y, &radii, l, h, spec.overlap_tolerance, &mut rng);
+        relocate_stuck_fillers(
+            &mut x,
+            &mut y,
+            &radii,
+            l,
+            h,
+            spec.overlap_tolerance,
+            &mut rng,
+        );
         let (w, it) = relax(&mut x, &mut y, &radii, l, h, spec.overlap_tolerance, 4000);
         worst = w;
         iterations += it;
@@ -235,7 +258,15 @@ pub fn pack(spec: &PackingSpec) -> Result<Packing> {
 
 /// Moves each smallest-size disc whose worst overlap exceeds `tol` to a random position where
 /// it overlaps nothing (up to 400 tries each).
-fn relocate_stuck_fillers(x: &mut [f64], y: &mut [f64], r: &[f64], l: f64, h: f64, tol: f64, rng: &mut ChaCha8Rng) {
+fn relocate_stuck_fillers(
+    x: &mut [f64],
+    y: &mut [f64],
+    r: &[f64],
+    l: f64,
+    h: f64,
+    tol: f64,
+    rng: &mut ChaCha8Rng,
+) {
     let rmin = r.iter().cloned().fold(f64::INFINITY, f64::min);
     let mut stuck = vec![false; x.len()];
     for (a, b) in pairs_within(x, y, r, 0.0) {
@@ -285,7 +316,15 @@ fn spatial_order(x: &[f64], y: &[f64], r: &[f64], cell: f64) -> (Vec<f64>, Vec<f
 
 /// Jacobi overlap projection until the largest overlap ratio is below `tol` or the budget is
 /// spent. Returns (largest overlap ratio, iterations).
-fn relax(x: &mut [f64], y: &mut [f64], r: &[f64], l: f64, h: f64, tol: f64, budget: usize) -> (f64, usize) {
+fn relax(
+    x: &mut [f64],
+    y: &mut [f64],
+    r: &[f64],
+    l: f64,
+    h: f64,
+    tol: f64,
+    budget: usize,
+) -> (f64, usize) {
     let n = x.len();
     let rmin = r.iter().cloned().fold(f64::INFINITY, f64::min);
     let skin = 0.5 * rmin;
@@ -297,7 +336,8 @@ fn relax(x: &mut [f64], y: &mut [f64], r: &[f64], l: f64, h: f64, tol: f64, budg
     // Push weights by radius (not area): a coarse disc pressed on a filler at a wall must move too.
     let area: Vec<f64> = r.to_vec();
     for it in 0..budget {
-        let moved = (0..n).any(|k| (x[k] - ref_x[k]).powi(2) + (y[k] - ref_y[k]).powi(2) > 0.16 * skin * skin);
+        let moved = (0..n)
+            .any(|k| (x[k] - ref_x[k]).powi(2) + (y[k] - ref_y[k]).powi(2) > 0.16 * skin * skin);
         if it == 0 || moved {
             pairs = pairs_within(x, y, r, skin);
             ref_x.copy_from_slice(x);
