@@ -82,10 +82,13 @@ fn measure(scene: &Scene, steps: u64, repeats: usize) -> Result<(usize, usize, f
         }
         times.push(t0.elapsed().as_secs_f64());
     }
-    eprintln!("repeat times (s): {times:?}");
     times.sort_by(f64::total_cmp);
     let t = times[times.len() / 2];
     let (n, b) = (solver.particles.len(), solver.bonds.len());
+    eprintln!(
+        "  ({} unbonded contact candidates in the Verlet list)",
+        solver.contacts.pairs.len()
+    );
     Ok((
         n,
         b,

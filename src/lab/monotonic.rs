@@ -141,7 +141,7 @@ pub fn run_monotonic<L: BondLaw>(
         // A softening branch needs damage: early dynamic load oscillations are not a peak.
         let past_peak =
             curve.len() - 1 > peak_index && peak_load > 0.0 && d > curve[peak_index].deflection;
-        if past_peak && p < prog.stop_load_ratio * peak_load && s.broken_bonds() > 0 {
+        if past_peak && p < prog.stop_load_ratio * peak_load && s.cracked_bonds() > 0 {
             stop_reason = StopReason::PostPeakDrop;
             break;
         }

@@ -1,5 +1,4 @@
-//! Bonded contacts (cement bridges) stored contiguously, and the disc → bond incidence
-//! lists used for the deterministic force reduction.
+//! Bonded contacts (cement bridges) stored contiguously, sorted by disc.
 
 use super::cohesive::BondState;
 
@@ -39,6 +38,8 @@ pub struct Bond {
     pub kn: f64,
     /// Bond area A = 2 R̄ t_z (m²).
     pub area: f64,
+    /// Intact bending stiffness kn0 I (N m / rad), 0 without bond bending.
+    pub bending: f64,
     /// Total shear displacement u_s, integrated incrementally (m).
     pub shear: f64,
     /// Relative rotation θ_j − θ_i since bonding (rad), for the optional bending spring.
@@ -56,57 +57,14 @@ impl Bond {
     }
 }
 
-/// For each disc, the list of pair entries it takes part in, in a fixed order
-/// (compressed sparse rows). An entry is `pair_index << 1 | side` with side 1 for `j`.
-#[derive(Debug, Clone, Default)]
-pub struct Incidence {
-    /// Row offsets, length = discs + 1.
-    pub offsets: Vec<u32>,
-    /// Entries.
-    pub entries: Vec<u32>,
-}
-
-impl Incidence {
-    /// Builds the incidence lists of `n` discs for pairs given as (i, j).
-    pub fn build(n: usize, pairs: impl Iterator<Item = (u32, u32)> + Clone) -> Self {
-        let mut count = vec![0u32; n + 1];
-        for (i, j) in pairs.clone() {
-            count[i as usize + 1] += 1;
-            count[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        let mut fill = count.clone();
-        let mut entries = vec![0u32; count[n] as usize];
-        for (b, (i, j)) in pairs.enumerate() {
-            let b = b as u32;
-            entries[fill[i as usize] as usize] = b << 1;
-            fill[i as usize] += 1;
-            entries[fill[j as usize] as usize] = (b << 1) | 1;
-            fill[j as usize] += 1;
-        }
-        Self {
-            offsets: count,
-            entries,
-        }
-    }
-
-    /// Entries of disc `k`.
-    #[inline]
-    pub fn of(&self, k: usize) -> &[u32] {
-        &self.entries[self.offsets[k] as usize..self.offsets[k + 1] as usize]
-    }
-}
-
-/// Force of a pair on its first disc (fx, fy) and the moments on both discs, written by
-/// the pair pass and read by the reduction pass.
+/// Force of a pair on its first disc (fx, fy; disc j receives the opposite) and the moments
+/// on both discs.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairForce {
     /// Force on disc i, x (N); disc j receives the opposite.
     pub fx: f64,
     /// Force on disc i, y (N).
     pub fy: f64,
-    /// Moments on disc i and on disc j (N m), indexed by the incidence side bit.
+    /// Moments on disc i and on disc j (N m).
     pub m: [f64; 2],
 }

@@ -52,7 +52,7 @@ pub fn elastic_stress(kn: f64, ks: f64, e_n: f64, e_s: f64, damage: f64) -> (f64
 /// (safeguarded Newton) for the plastic multiplier, with the damage law of §4.5.
 #[inline]
 pub fn update_bond(p: &CohesiveParams, kn: f64, u_n: f64, u_s: f64, st: &mut BondState) -> Stress {
-    let ks = kn / p.stiffness_ratio;
+    let ks = kn * p.shear_to_normal;
     let e_n = u_n - st.plastic_normal;
     let e_s = u_s - st.plastic_shear;
     let (sigma, tau) = elastic_stress(kn, ks, e_n, e_s, st.damage);

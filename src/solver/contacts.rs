@@ -1,7 +1,6 @@
 //! Frictional contacts between discs that are not bonded (§3.8): a Verlet list of candidate
 //! pairs within a skin, rebuilt only when some disc has moved more than half of it.
 
-use super::bonds::{Incidence, PairForce};
 use super::grid::pairs_within;
 use super::particles::Particles;
 
@@ -14,10 +13,6 @@ pub struct Contacts {
     pub shear: Vec<f64>,
     /// Frictional slip of each pair (m).
     pub slip: Vec<f64>,
-    /// Forces written by the pair pass.
-    pub forces: Vec<PairForce>,
-    /// Disc → pair incidence for the reduction.
-    pub incidence: Incidence,
     /// Skin (m).
     pub skin: f64,
     /// Positions at the last rebuild.
@@ -67,8 +62,6 @@ impl Contacts {
                 slip[k] = self.slip[old];
             }
         }
-        self.incidence = Incidence::build(p.len(), fresh.iter().copied());
-        self.forces = vec![PairForce::default(); fresh.len()];
         self.pairs = fresh;
         self.shear = shear;
         self.slip = slip;

@@ -19,23 +19,31 @@ pub struct PairKinematics {
     pub lj: f64,
     /// Shear displacement increment over the last step (m).
     pub du_s: f64,
+    /// Relative rotation increment (ω_j − ω_i) Δt over the last step (rad).
+    pub dtheta: f64,
 }
 
 /// Computes the pair kinematics; the shear increment uses the half-step velocities, i.e. the
 /// displacement of the last position update: `du_s = ((v_j − v_i)·t − (ω_i l_i + ω_j l_j)) Δt`.
 #[inline(always)]
 pub fn pair_kinematics(p: &Particles, i: usize, j: usize, dt: f64) -> PairKinematics {
-    let dx = p.x[j] - p.x[i];
-    let dy = p.y[j] - p.y[i];
+    assert!(i.max(j) < p.len());
+    // SAFETY: i and j are in bounds (checked above, once, instead of twelve checks below);
+    // all arrays of `Particles` have the same length.
+    let g = |v: &Vec<f64>, k: usize| unsafe { *v.get_unchecked(k) };
+    let dx = g(&p.x, j) - g(&p.x, i);
+    let dy = g(&p.y, j) - g(&p.y, i);
     let length = (dx * dx + dy * dy).sqrt();
     let inv = 1.0 / length;
     let (nx, ny) = (dx * inv, dy * inv);
-    let half_gap = 0.5 * (length - p.radius[i] - p.radius[j]);
-    let li = p.radius[i] + half_gap;
-    let lj = p.radius[j] + half_gap;
+    let (ri, rj) = (g(&p.radius, i), g(&p.radius, j));
+    let half_gap = 0.5 * (length - ri - rj);
+    let li = ri + half_gap;
+    let lj = rj + half_gap;
     // Tangent t = (−n_y, n_x).
-    let dvt = -(p.vx[j] - p.vx[i]) * ny + (p.vy[j] - p.vy[i]) * nx;
-    let du_s = (dvt - (p.omega[i] * li + p.omega[j] * lj)) * dt;
+    let dvt = -(g(&p.vx, j) - g(&p.vx, i)) * ny + (g(&p.vy, j) - g(&p.vy, i)) * nx;
+    let (wi, wj) = (g(&p.omega, i), g(&p.omega, j));
+    let du_s = (dvt - (wi * li + wj * lj)) * dt;
     PairKinematics {
         length,
         nx,
@@ -43,6 +51,7 @@ pub fn pair_kinematics(p: &Particles, i: usize, j: usize, dt: f64) -> PairKinema
         li,
         lj,
         du_s,
+        dtheta: (wj - wi) * dt,
     }
 }
 

@@ -33,6 +33,8 @@ pub struct CohesiveParams {
     pub friction_coefficient: f64,
     /// Derived: hyperbola parameter a0 = C0 − σt0 tanφ (Pa).
     pub a0: f64,
+    /// Derived: ks/kn = 1 / stiffness_ratio (a product in the hot loop, not a division).
+    pub shear_to_normal: f64,
 }
 
 impl CohesiveParams {
@@ -69,6 +71,7 @@ impl CohesiveParams {
             break_damage: 0.99,
             friction_coefficient: tan_friction,
             a0,
+            shear_to_normal: 1.0 / stiffness_ratio,
         })
     }
 

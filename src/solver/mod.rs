@@ -1,12 +1,11 @@
 //! The embedded 2D bonded DEM solver: discs, bonds, frictional contacts, rollers, and the
 //! leapfrog step with Cundall local damping (seed paper eqs 1–8).
 //!
-//! Hot data is stored contiguously (discs as structure of arrays, bonds as one `Vec`), and a
-//! step is four passes: pair forces (parallel over bonds and contacts, each pair written to its
-//! own slot), a per-disc reduction in a fixed order (parallel over discs), the rollers
-//! (serial, a few discs), and the integration (parallel over discs). Because every sum is
-//! taken in the same order whatever the thread count, results are bit-identical for 1 or N
-//! threads.
+//! Hot data is stored contiguously (discs as structure of arrays in spatial order, bonds as one
+//! `Vec` sorted by disc), and a step is three passes: pair forces scattered directly onto the
+//! discs in two colours of slabs (parallel over slabs, see [`slabs`]), the rollers (serial, a
+//! few discs), and the integration (parallel over discs). Because every sum is taken in the
+//! same order whatever the thread count, results are bit-identical for 1 or N threads.
 
 pub mod bonds;
 pub mod cohesive;
@@ -17,6 +16,7 @@ pub mod law;
 pub mod material;
 pub mod particles;
 pub mod rollers;
+pub mod slabs;
 mod step;
 pub mod timestep;
 
@@ -26,9 +26,9 @@ pub use material::CohesiveParams;
 pub use particles::Particles;
 pub use rollers::Roller;
 
-use bonds::{Incidence, PairForce};
 use cohesive::BondState;
 use contacts::Contacts;
+use slabs::Slabs;
 
 /// Numerical settings of the solver (SI).
 #[derive(Debug, Clone, Copy)]
@@ -67,8 +67,10 @@ pub struct Solver<L: BondLaw> {
     /// Steps taken.
     pub step_count: u64,
     bond_pairs: Vec<(u32, u32)>,
-    bond_incidence: Incidence,
-    bond_forces: Vec<PairForce>,
+    slabs: Slabs,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    torque: Vec<f64>,
     /// External (roller) vertical force on each disc in the current step (N).
     ext_fy: Vec<f64>,
 }
@@ -76,8 +78,16 @@ pub struct Solver<L: BondLaw> {
 impl<L: BondLaw> Solver<L> {
     /// Builds a solver from discs and bonded pairs (i < j, sorted, stress-free at the current
     /// positions). Bond area and stiffness follow contact_model.md §3.4–3.5.
+    ///
+    /// # Panics
+    /// If a pair is not (i < j) with both discs in range: the step relies on it.
     pub fn new(law: L, particles: Particles, pairs: &[(u32, u32)], numerics: Numerics) -> Self {
         let prm = *law.params();
+        let n = particles.len();
+        assert!(
+            pairs.iter().all(|&(i, j)| i < j && (j as usize) < n),
+            "bonded pairs must be (i < j) with j < number of discs"
+        );
         let bonds: Vec<Bond> = pairs
             .iter()
             .map(|&(i, j)| {
@@ -94,13 +104,18 @@ impl<L: BondLaw> Solver<L> {
                     rest_length: (dx * dx + dy * dy).sqrt(),
                     kn: prm.normal_stiffness(ri, rj),
                     area: bond_area(ri, rj, numerics),
+                    bending: if numerics.bond_bending {
+                        prm.normal_stiffness(ri, rj)
+                            * bond_inertia(bond_area(ri, rj, numerics), numerics.thickness)
+                    } else {
+                        0.0
+                    },
                     shear: 0.0,
                     rotation: 0.0,
                     state: BondState::default(),
                 }
             })
             .collect();
-        let n = particles.len();
         let skin = 0.25
             * particles
                 .radius
@@ -109,8 +124,10 @@ impl<L: BondLaw> Solver<L> {
                 .fold(f64::INFINITY, f64::min);
         Self {
             extras: vec![L::Extra::default(); bonds.len()],
-            bond_incidence: Incidence::build(n, pairs.iter().copied()),
-            bond_forces: vec![PairForce::default(); bonds.len()],
+            slabs: Slabs::build(n, pairs, &[]),
+            fx: vec![0.0; n],
+            fy: vec![0.0; n],
+            torque: vec![0.0; n],
             bond_pairs: pairs.to_vec(),
             bonds,
             contacts: Contacts::new(skin),
@@ -121,6 +138,14 @@ impl<L: BondLaw> Solver<L> {
             step_count: 0,
             ext_fy: vec![0.0; n],
         }
+    }
+
+    /// Number of bonds whose damage has reached [`bonds::CRACK_DAMAGE`] (cracked or broken).
+    pub fn cracked_bonds(&self) -> usize {
+        self.bonds
+            .iter()
+            .filter(|b| b.cracked_step != u32::MAX)
+            .count()
     }
 
     /// Number of bonds that are no longer intact.

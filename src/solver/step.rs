@@ -1,13 +1,14 @@
-//! One leapfrog step: pair forces, deterministic reduction, rollers, integration.
+//! One leapfrog step: pair forces scattered slab by slab, rollers, integration.
 
 use rayon::prelude::*;
 
-use super::bonds::{Bond, BondStatus, CRACK_DAMAGE, Incidence, PairForce};
+use super::bonds::{Bond, BondStatus, CRACK_DAMAGE, PairForce};
 use super::cohesive::update_friction;
 use super::kinematics::{pair_force, pair_kinematics};
 use super::law::BondLaw;
 use super::particles::Particles;
-use super::{Solver, bond_area, bond_inertia};
+use super::slabs::{Slabs, pieces};
+use super::{Solver, bond_area};
 
 /// Pairs or discs per rayon task; each task is a plain loop over contiguous slices.
 const CHUNK: usize = 2048;
@@ -17,56 +18,79 @@ impl<L: BondLaw> Solver<L> {
     pub fn step(&mut self) {
         let dt = self.numerics.dt;
         let step = self.step_count.min(u32::MAX as u64 - 1) as u32;
-        let law = &self.law;
-        let p = &self.particles;
-        let bending = self
-            .numerics
-            .bond_bending
-            .then_some(self.numerics.thickness);
-
-        // 1. Bond forces, one slot per bond; rayon hands out chunks, each a plain loop.
-        self.bonds
-            .par_chunks_mut(CHUNK)
-            .zip(self.extras.par_chunks_mut(CHUNK))
-            .zip(self.bond_forces.par_chunks_mut(CHUNK))
-            .for_each(|((b, e), f)| {
-                for k in 0..b.len() {
-                    f[k] = bond_force(law, p, &mut b[k], &mut e[k], dt, step, bending);
-                }
-            });
-
-        // 2. Frictional contacts of unbonded pairs.
-        if self.step_count.is_multiple_of(10) && self.contacts.needs_rebuild(p) {
-            self.contacts.rebuild(p, &self.bond_pairs);
+        if self.step_count.is_multiple_of(10) && self.contacts.needs_rebuild(&self.particles) {
+            self.contacts.rebuild(&self.particles, &self.bond_pairs);
+            self.slabs = Slabs::build(self.particles.len(), &self.bond_pairs, &self.contacts.pairs);
         }
-        let prm = *law.params();
-        let numerics = self.numerics;
-        let c = &mut self.contacts;
-        c.pairs
-            .par_chunks(CHUNK)
-            .zip(c.shear.par_chunks_mut(CHUNK))
-            .zip(c.slip.par_chunks_mut(CHUNK))
-            .zip(c.forces.par_chunks_mut(CHUNK))
-            .for_each(|(((pairs, shear), slip), f)| {
-                for k in 0..pairs.len() {
-                    let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
-                    let kin = pair_kinematics(p, i, j, dt);
-                    shear[k] += kin.du_s;
-                    let (ri, rj) = (p.radius[i], p.radius[j]);
-                    let kn = prm.normal_stiffness(ri, rj);
-                    let (sg, t) = update_friction(
-                        kn,
-                        kn / prm.stiffness_ratio,
-                        prm.friction_coefficient,
-                        kin.length - ri - rj,
-                        shear[k],
-                        &mut slip[k],
-                    );
-                    f[k] = pair_force(&kin, bond_area(ri, rj, numerics), sg, t);
-                }
-            });
+        let ctx = PairContext {
+            law: &self.law,
+            p: &self.particles,
+            dt,
+            bending: self.numerics.bond_bending,
+            numerics: self.numerics,
+        };
 
-        // 3. Rollers (serial; a handful of discs each) into the external-force arrays.
+        // 1–2. Bond and contact forces, scattered straight onto the discs: even slabs in
+        //      parallel, then odd slabs (see `slabs.rs` for why this is deterministic).
+        let sl = &self.slabs;
+        let ns = sl.len();
+        for parity in 0..2 {
+            let bonds = pieces(&mut self.bonds, (1..ns).map(|s| sl.bonds[s]));
+            let extras = pieces(&mut self.extras, (1..ns).map(|s| sl.bonds[s]));
+            let c = &mut self.contacts;
+            let cpairs = (0..ns).map(|s| &c.pairs[sl.contacts[s]..sl.contacts[s + 1]]);
+            let cshear = pieces(&mut c.shear, (1..ns).map(|s| sl.contacts[s]));
+            let cslip = pieces(&mut c.slip, (1..ns).map(|s| sl.contacts[s]));
+            // Force windows [start[s], start[s + 2]) for the slabs of this parity.
+            let cuts = || {
+                (1..ns)
+                    .filter(move |s| s % 2 == parity)
+                    .map(|s| sl.start[s])
+            };
+            let wx = pieces(&mut self.fx, cuts());
+            let wy = pieces(&mut self.fy, cuts());
+            let wm = pieces(&mut self.torque, cuts());
+            let windows = wx.into_iter().zip(wy).zip(wm).skip(parity);
+            let work: Vec<_> = bonds
+                .into_iter()
+                .zip(extras)
+                .zip(cpairs)
+                .zip(cshear)
+                .zip(cslip)
+                .enumerate()
+                .filter(|(s, _)| s % 2 == parity)
+                .zip(windows)
+                .map(|((s, ((((b, e), cp), csh), csl)), ((fx, fy), fm))| {
+                    (
+                        Window {
+                            off: sl.start[s],
+                            fx,
+                            fy,
+                            fm,
+                        },
+                        b,
+                        e,
+                        cp,
+                        csh,
+                        csl,
+                    )
+                })
+                .collect();
+            work.into_par_iter()
+                .for_each(|(mut acc, b, e, cp, csh, csl)| {
+                    for k in 0..b.len() {
+                        let f =
+                            bond_force(ctx.law, ctx.p, &mut b[k], &mut e[k], dt, step, ctx.bending);
+                        acc.add(b[k].i, b[k].j, &f);
+                    }
+                    for k in 0..cp.len() {
+                        let f = contact_force(&ctx, cp[k], &mut csh[k], &mut csl[k]);
+                        acc.add(cp[k].0, cp[k].1, &f);
+                    }
+                });
+        }
+
+        // 3. Rollers (serial; a handful of discs each) into the external-force array.
         for r in self.rollers.iter() {
             r.clear(&mut self.ext_fy);
         }
@@ -74,14 +98,14 @@ impl<L: BondLaw> Solver<L> {
             r.apply(&self.particles, &mut self.ext_fy);
         }
 
-        // 4. Per-disc reduction in incidence order (deterministic) fused with the leapfrog
-        //    update and Cundall local damping.
-        let forces = Forces {
-            bonds: (&self.bond_incidence, &self.bond_forces),
-            contacts: (&self.contacts.incidence, &self.contacts.forces),
-            ext_fy: &self.ext_fy,
-        };
-        integrate(&mut self.particles, &forces, dt, self.numerics.damping);
+        // 4. Leapfrog update with Cundall local damping; resets the accumulators.
+        integrate(
+            &mut self.particles,
+            [&mut self.fx, &mut self.fy, &mut self.torque],
+            &self.ext_fy,
+            dt,
+            self.numerics.damping,
+        );
         for r in &mut self.rollers {
             r.advance(dt);
         }
@@ -89,19 +113,64 @@ impl<L: BondLaw> Solver<L> {
     }
 }
 
-#[inline(always)]
-fn gather(inc: &Incidence, forces: &[PairForce], k: usize) -> (f64, f64, f64) {
-    let (mut sx, mut sy, mut sm) = (0.0, 0.0, 0.0);
-    // Branch-free: disc i takes +F, disc j takes −F; the side bit also picks the moment.
-    for &e in inc.of(k) {
-        let f = &forces[(e >> 1) as usize];
-        let side = (e & 1) as usize;
-        let sgn = 1.0 - 2.0 * side as f64;
-        sx += sgn * f.fx;
-        sy += sgn * f.fy;
-        sm += f.m[side];
+/// Read-only inputs of the pair passes.
+struct PairContext<'a, L> {
+    law: &'a L,
+    p: &'a Particles,
+    dt: f64,
+    bending: bool,
+    numerics: super::Numerics,
+}
+
+/// The force accumulators of discs `off..off + len` (two slabs).
+struct Window<'a> {
+    off: usize,
+    fx: &'a mut [f64],
+    fy: &'a mut [f64],
+    fm: &'a mut [f64],
+}
+
+impl Window<'_> {
+    #[inline(always)]
+    fn add(&mut self, i: u32, j: u32, f: &PairForce) {
+        let (i, j) = (i as usize - self.off, j as usize - self.off);
+        self.fx[i] += f.fx;
+        self.fy[i] += f.fy;
+        self.fm[i] += f.m[0];
+        self.fx[j] -= f.fx;
+        self.fy[j] -= f.fy;
+        self.fm[j] += f.m[1];
     }
-    (sx, sy, sm)
+}
+
+#[inline(always)]
+fn contact_force<L: BondLaw>(
+    c: &PairContext<L>,
+    pair: (u32, u32),
+    shear: &mut f64,
+    slip: &mut f64,
+) -> PairForce {
+    let (i, j) = (pair.0 as usize, pair.1 as usize);
+    let p = c.p;
+    let prm = c.law.params();
+    let kin = pair_kinematics(p, i, j, c.dt);
+    *shear += kin.du_s;
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let e_n = kin.length - ri - rj;
+    if e_n >= 0.0 {
+        *slip = *shear;
+        return PairForce::default();
+    }
+    let kn = prm.normal_stiffness(ri, rj);
+    let (sg, t) = update_friction(
+        kn,
+        kn * prm.shear_to_normal,
+        prm.friction_coefficient,
+        e_n,
+        *shear,
+        slip,
+    );
+    pair_force(&kin, bond_area(ri, rj, c.numerics), sg, t)
 }
 
 #[inline(always)]
@@ -112,7 +181,7 @@ fn bond_force<L: BondLaw>(
     extra: &mut L::Extra,
     dt: f64,
     step: u32,
-    bending: Option<f64>,
+    bending: bool,
 ) -> PairForce {
     let (i, j) = (b.i as usize, b.j as usize);
     let k = pair_kinematics(p, i, j, dt);
@@ -133,7 +202,7 @@ fn bond_force<L: BondLaw>(
     } else {
         update_friction(
             b.kn,
-            b.kn / prm.stiffness_ratio,
+            b.kn * prm.shear_to_normal,
             prm.friction_coefficient,
             u_n - b.state.plastic_normal,
             b.shear,
@@ -141,11 +210,9 @@ fn bond_force<L: BondLaw>(
         )
     };
     let mut f = pair_force(&k, b.area, sigma, tau);
-    if let Some(thickness) = bending
-        && b.is_intact()
-    {
-        b.rotation += (p.omega[j] - p.omega[i]) * dt;
-        let m = (1.0 - b.state.damage) * b.kn * bond_inertia(b.area, thickness) * b.rotation;
+    if bending && b.is_intact() {
+        b.rotation += k.dtheta;
+        let m = (1.0 - b.state.damage) * b.bending * b.rotation;
         f.m[0] += m;
         f.m[1] -= m;
     }
@@ -173,16 +240,9 @@ fn sign(v: f64) -> f64 {
     ((v > 0.0) as i32 - (v < 0.0) as i32) as f64
 }
 
-/// Read-only force sources of the reduction.
-struct Forces<'a> {
-    bonds: (&'a Incidence, &'a [PairForce]),
-    contacts: (&'a Incidence, &'a [PairForce]),
-    ext_fy: &'a [f64],
-}
-
-/// Sums the forces on each disc in a fixed order and applies the leapfrog update (seed eqs
-/// 5–8) with local damping F_d = α |F| sign(v) per component.
-fn integrate(p: &mut Particles, f: &Forces, dt: f64, alpha: f64) {
+/// Leapfrog update (seed eqs 5–8) with local damping F_d = α |F| sign(v) per component; the
+/// force accumulators are read and zeroed for the next step.
+fn integrate(p: &mut Particles, acc: [&mut Vec<f64>; 3], ext_fy: &[f64], dt: f64, alpha: f64) {
     let Particles {
         x,
         y,
@@ -194,28 +254,30 @@ fn integrate(p: &mut Particles, f: &Forces, dt: f64, alpha: f64) {
         inv_inertia,
         ..
     } = p;
-    let with_contacts = !f.contacts.0.entries.is_empty();
+    let [fx, fy, tq] = acc;
     x.par_chunks_mut(CHUNK)
         .zip(y.par_chunks_mut(CHUNK))
         .zip(vx.par_chunks_mut(CHUNK))
         .zip(vy.par_chunks_mut(CHUNK))
         .zip(omega.par_chunks_mut(CHUNK))
         .zip(theta.par_chunks_mut(CHUNK))
+        .zip(fx.par_chunks_mut(CHUNK))
+        .zip(fy.par_chunks_mut(CHUNK))
+        .zip(tq.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(c, (((((x, y), vx), vy), w), th))| {
+        .for_each(|(c, ((((((((x, y), vx), vy), w), th), fx), fy), tq))| {
             let o = c * CHUNK;
             let n = x.len();
-            let (im, ii) = (&inv_mass[o..o + n], &inv_inertia[o..o + n]);
-            let ey = &f.ext_fy[o..o + n];
+            let (im, ii, ey) = (
+                &inv_mass[o..o + n],
+                &inv_inertia[o..o + n],
+                &ext_fy[o..o + n],
+            );
             for k in 0..n {
-                let (mut f1, mut f2, mut m) = gather(f.bonds.0, f.bonds.1, o + k);
-                if with_contacts {
-                    let (cx, cy, cm) = gather(f.contacts.0, f.contacts.1, o + k);
-                    f1 += cx;
-                    f2 += cy;
-                    m += cm;
-                }
-                f2 += ey[k];
+                let (f1, f2, m) = (fx[k], fy[k] + ey[k], tq[k]);
+                fx[k] = 0.0;
+                fy[k] = 0.0;
+                tq[k] = 0.0;
                 let f1 = f1 - alpha * f1.abs() * sign(vx[k]);
                 let f2 = f2 - alpha * f2.abs() * sign(vy[k]);
                 let m = m - alpha * m.abs() * sign(w[k]);

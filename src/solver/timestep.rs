@@ -8,7 +8,7 @@
 //! solver uses `Δt = factor × 2/ω_max`.
 
 use super::law::BondLaw;
-use super::{Solver, bond_area, bond_inertia};
+use super::{Solver, bond_area};
 
 impl<L: BondLaw> Solver<L> {
     /// The critical time step 2/ω_max (s) of the current bonds, contacts and rollers.
@@ -37,8 +37,7 @@ impl<L: BondLaw> Solver<L> {
         if self.numerics.bond_bending {
             for b in &self.bonds {
                 let (i, j) = (b.i as usize, b.j as usize);
-                let kb = b.kn * bond_inertia(b.area, self.numerics.thickness);
-                let c = kb * (1.0 / p.inertia[i] + 1.0 / p.inertia[j]);
+                let c = b.bending * (1.0 / p.inertia[i] + 1.0 / p.inertia[j]);
                 w2[i] += c;
                 w2[j] += c;
             }
