@@ -177,3 +177,11 @@ fn grading_file_with_a_bad_cell() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn unknown_key_in_the_test_section_and_unknown_test_kind() {
+    let s = base_scene().replace("span_mm = 75.0\n", "span_mm = 75.0\nspeed = 3\n");
+    expect_error("unknown-test-key", &s, &["speed", "unknown field"]);
+    let s = base_scene().replace("kind = \"monotonic\"", "kind = \"fatigue\"");
+    expect_error("unknown-kind", &s, &["fatigue", "unknown variant"]);
+}
