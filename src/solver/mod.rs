@@ -10,6 +10,7 @@
 pub mod bonds;
 pub mod cohesive;
 pub mod contacts;
+pub mod fatigue;
 pub mod grid;
 pub mod kinematics;
 pub mod law;
@@ -21,6 +22,7 @@ mod step;
 pub mod timestep;
 
 pub use bonds::{Bond, BondStatus};
+pub use fatigue::{DamagePlasticFatigue, FatigueParams, FatigueState};
 pub use law::{BondLaw, DamagePlastic};
 pub use material::CohesiveParams;
 pub use particles::Particles;

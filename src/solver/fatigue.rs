@@ -1,0 +1,360 @@
+//! The fatigue extension of the bond law (Nguyen et al. 2019, as specified in
+//! contact_model.md §5): loading level, fatigue criterion, Paris-law fatigue damage, fatigue
+//! displacement, and the end-of-cycle update that cycle jumping builds on.
+//!
+//! It is a second [`BondLaw`] implementation: the per-step update is the damage–plasticity law
+//! plus the tracking of the cycle's extremes in [`FatigueState`]. That state exists only in
+//! solvers built with [`DamagePlasticFatigue`], so monotonic runs carry none of it.
+
+use super::cohesive::{BondState, Stress, update_bond};
+use super::law::BondLaw;
+use super::material::CohesiveParams;
+
+/// Paris-law and fatigue-criterion parameters (contact_model.md §5.2–5.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FatigueParams {
+    /// Paris coefficient C; ΔK in Pa·√m, d in m, rate per cycle.
+    pub paris_c: f64,
+    /// Paris exponent m.
+    pub paris_m: f64,
+    /// Fatigue criterion ω: fatigue damage only in cycles whose peak loading level r ≥ ω.
+    pub omega: f64,
+}
+
+impl FatigueParams {
+    /// Seed paper values: m = 1.2, C = 1.8e-11, ω = 0.84.
+    pub fn seed_paper() -> Self {
+        Self {
+            paris_c: 1.8e-11,
+            paris_m: 1.2,
+            omega: 0.84,
+        }
+    }
+}
+
+/// Per-bond fatigue state: the running extremes of the current cycle and the accumulated
+/// fatigue variables.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FatigueState {
+    /// Largest loading level r = r0 / (1 − D) reached in the current cycle.
+    pub r_max: f64,
+    /// Largest mode-I-equivalent stress σ_eq = r0 σt0 in the cycle (Pa).
+    pub seq_max: f64,
+    /// Smallest σ_eq in the cycle (Pa).
+    pub seq_min: f64,
+    /// Normal and shear stress at the cycle's peak loading level (Pa).
+    pub peak: (f64, f64),
+    /// The return mapping was active in this cycle (shift factor f_i = 0).
+    pub yielded: bool,
+    /// Accumulated Paris fatigue damage D_f.
+    pub fatigue_damage: f64,
+    /// Accumulated fatigue displacement (normal, shear) (m), for output.
+    pub fatigue_displacement: (f64, f64),
+}
+
+impl Default for FatigueState {
+    fn default() -> Self {
+        Self {
+            r_max: 0.0,
+            seq_max: 0.0,
+            seq_min: f64::INFINITY,
+            peak: (0.0, 0.0),
+            yielded: false,
+            fatigue_damage: 0.0,
+            fatigue_displacement: (0.0, 0.0),
+        }
+    }
+}
+
+impl FatigueState {
+    /// Forgets the extremes of the finished cycle.
+    pub fn reset_cycle(&mut self) {
+        self.r_max = 0.0;
+        self.seq_max = 0.0;
+        self.seq_min = f64::INFINITY;
+        self.peak = (0.0, 0.0);
+        self.yielded = false;
+    }
+}
+
+/// Loading level of the intact surface, r0(σ, τ) ≥ 0 (contact_model.md §5.2):
+/// `r0 = [C0 σ tanφ + sqrt(a0² σ² tan²φ + τ0² τ²)] / τ0²`, clipped at 0 (compression with
+/// little shear drives no fatigue). r0 = σ/σt0 in pure tension, |τ|/τ0 in pure shear at σ = 0.
+#[inline]
+pub fn loading_level(p: &CohesiveParams, sigma: f64, tau: f64) -> f64 {
+    let t = p.tan_friction;
+    let tau0_sq = p.cohesion * p.cohesion - p.a0 * p.a0;
+    let st = sigma * t;
+    let r0 = (p.cohesion * st + (p.a0 * p.a0 * st * st + tau0_sq * tau * tau).sqrt()) / tau0_sq;
+    r0.max(0.0)
+}
+
+/// The damage–plasticity law with the fatigue extension.
+#[derive(Debug, Clone, Copy)]
+pub struct DamagePlasticFatigue {
+    /// Bond parameters.
+    pub params: CohesiveParams,
+    /// Fatigue parameters.
+    pub fatigue: FatigueParams,
+}
+
+impl BondLaw for DamagePlasticFatigue {
+    type Extra = FatigueState;
+
+    #[inline]
+    fn params(&self) -> &CohesiveParams {
+        &self.params
+    }
+
+    #[inline]
+    fn update(
+        &self,
+        kn: f64,
+        u_n: f64,
+        u_s: f64,
+        st: &mut BondState,
+        f: &mut FatigueState,
+    ) -> Stress {
+        let s = update_bond(&self.params, kn, u_n, u_s, st);
+        let r0 = loading_level(&self.params, s.sigma, s.tau);
+        let r = r0 / (1.0 - st.damage);
+        let seq = r0 * self.params.tensile_strength;
+        if r > f.r_max {
+            f.r_max = r;
+            f.peak = (s.sigma, s.tau);
+        }
+        f.seq_max = f.seq_max.max(seq);
+        f.seq_min = f.seq_min.min(seq);
+        f.yielded |= s.plastic;
+        s
+    }
+}
+
+/// What the end-of-cycle pass did to one bond.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleRate {
+    /// Paris rate dD_f/dN of the finished cycle (0 if it was not a fatigue cycle).
+    pub rate: f64,
+    /// Largest number of cycles this bond can jump before it would reach its yield surface,
+    /// (1 − D_f)(1 − r_max)/ρ (infinite if it is not tiring).
+    pub cycles_to_yield: f64,
+}
+
+impl DamagePlasticFatigue {
+    /// Paris rate of a finished cycle for a bond of fatigue length `d` (m), or 0 if the cycle
+    /// was plastic (shift factor 0) or below the fatigue criterion:
+    /// `dD_f/dN = C (ΔK)^m / d`, `ΔK = Δσ_eq sqrt(π d)`, `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`.
+    pub fn cycle_rate(&self, f: &FatigueState, d: f64) -> CycleRate {
+        if f.yielded || f.r_max < self.fatigue.omega || f.r_max >= 1.0 {
+            return CycleRate {
+                rate: 0.0,
+                cycles_to_yield: f64::INFINITY,
+            };
+        }
+        let range = f.seq_max - f.seq_min.max(0.0);
+        let dk = range * (std::f64::consts::PI * d).sqrt();
+        let rate = self.fatigue.paris_c * dk.powf(self.fatigue.paris_m) / d;
+        CycleRate {
+            rate,
+            cycles_to_yield: if rate > 0.0 {
+                (1.0 - f.fatigue_damage) * (1.0 - f.r_max) / rate
+            } else {
+                f64::INFINITY
+            },
+        }
+    }
+
+    /// Applies `cycles` fatigue cycles at `rate` (from [`Self::cycle_rate`]) and resets the
+    /// cycle's extremes (contact_model.md §5.4). The fatigue damage increment is converted to
+    /// an irreversible displacement along the flow direction at the cycle's peak stress, which
+    /// enters κ through the same law as plastic flow, so D = 1 − (1 − D_static)(1 − D_f).
+    /// Returns true if D_f reached 1 (the bond is fully tired).
+    pub fn apply_cycles(
+        &self,
+        st: &mut BondState,
+        f: &mut FatigueState,
+        rate: f64,
+        cycles: f64,
+    ) -> bool {
+        let mut exhausted = false;
+        if rate > 0.0 && cycles > 0.0 {
+            let p = &self.params;
+            let old = f.fatigue_damage;
+            let mut new = old + rate * cycles;
+            if new >= 1.0 - 1e-12 {
+                new = 1.0 - 1e-12;
+                exhausted = true;
+            }
+            let dkappa = ((1.0 - old) / (1.0 - new)).ln();
+            // Flow direction at the cycle's peak, in effective stresses (as in the return map).
+            let (_, tau) = f.peak;
+            let tau_eff = tau / (1.0 - st.damage);
+            let m_tau = tau_eff / (tau_eff * tau_eff + p.a0 * p.a0).sqrt();
+            let norm = (p.tan_dilation * p.tan_dilation + m_tau * m_tau).sqrt();
+            let (ms, mt) = (p.tan_dilation / norm, m_tau / norm);
+            let c_n = ms.max(0.0) / p.softening_normal;
+            let dlambda = dkappa / (c_n + mt.abs() / p.softening_shear);
+            st.plastic_normal += dlambda * ms;
+            st.plastic_shear += dlambda * mt;
+            st.kappa += dkappa;
+            st.kappa_normal += dlambda * c_n;
+            st.damage = 1.0 - (-st.kappa).exp();
+            f.fatigue_damage = new;
+            f.fatigue_displacement.0 += dlambda * ms;
+            f.fatigue_displacement.1 += dlambda * mt;
+        }
+        f.reset_cycle();
+        exhausted
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KN: f64 = 1.55e11;
+    const D: f64 = 5e-3; // fatigue length 2 R̄ of a 5 mm-radius bond
+
+    fn law() -> DamagePlasticFatigue {
+        DamagePlasticFatigue {
+            params: CohesiveParams::seed_paper(),
+            fatigue: FatigueParams::seed_paper(),
+        }
+    }
+
+    /// One stress-controlled cycle 0 → σ_max → 0 in pure tension; returns the end-of-cycle
+    /// rate (the extremes are left in `f`).
+    fn tension_cycle(
+        l: &DamagePlasticFatigue,
+        st: &mut BondState,
+        f: &mut FatigueState,
+        sigma_max: f64,
+    ) -> CycleRate {
+        for k in 0..=20 {
+            let s = sigma_max * (std::f64::consts::PI * k as f64 / 20.0).sin().powi(2);
+            let u = st.plastic_normal + s / ((1.0 - st.damage) * KN);
+            l.update(KN, u, 0.0, st, f);
+        }
+        l.cycle_rate(f, D)
+    }
+
+    #[test]
+    fn loading_level_closed_forms() {
+        let p = CohesiveParams::seed_paper();
+        assert!((loading_level(&p, 0.5 * p.tensile_strength, 0.0) - 0.5).abs() < 1e-12);
+        let tau0 = p.shear_strength_at_zero_normal();
+        assert!((loading_level(&p, 0.0, 0.7 * tau0) - 0.7).abs() < 1e-12);
+        assert_eq!(loading_level(&p, -1e5, 0.0), 0.0);
+        // r = 1 exactly on the yield surface.
+        let (s, t) = (
+            -20e3,
+            ((p.cohesion + 20e3 * p.tan_friction).powi(2) - p.a0 * p.a0).sqrt(),
+        );
+        assert!((loading_level(&p, s, t) - 1.0).abs() < 1e-9);
+    }
+
+    /// F1: constant nominal stress cycles; the bond yields after exactly
+    /// ceil((1 − r0)/ρ) fatigue cycles, ρ = C (r0 σt0 sqrt(π d))^m / d.
+    #[test]
+    fn f1_paris_life_of_one_contact() {
+        let l = law();
+        for r0 in [0.86, 0.9, 0.95] {
+            let sigma = r0 * l.params.tensile_strength;
+            let rho = l.fatigue.paris_c
+                * (sigma * (std::f64::consts::PI * D).sqrt()).powf(l.fatigue.paris_m)
+                / D;
+            let expected = ((1.0 - r0) / rho).ceil() as u64;
+            let (mut st, mut f) = (BondState::default(), FatigueState::default());
+            let mut n = 0u64;
+            loop {
+                let c = tension_cycle(&l, &mut st, &mut f, sigma);
+                if f.yielded {
+                    break;
+                }
+                assert!(
+                    (c.rate / rho - 1.0).abs() < 1e-9,
+                    "rate {} vs {rho}",
+                    c.rate
+                );
+                l.apply_cycles(&mut st, &mut f, c.rate, 1.0);
+                // Damage composition: no static damage before yield, so D = D_f.
+                assert!((st.damage - f.fatigue_damage).abs() < 1e-9);
+                n += 1;
+                assert!(n < 10 * expected, "never yielded");
+            }
+            assert_eq!(n, expected, "r0 = {r0}");
+        }
+    }
+
+    /// F2: the same with cycle jumps capped by a damage increment and by the distance to the
+    /// yield surface; the life matches F1 within one cycle with far fewer explicit cycles.
+    #[test]
+    fn f2_cycle_jumps_reproduce_the_life() {
+        let l = law();
+        let r0 = 0.9;
+        let sigma = r0 * l.params.tensile_strength;
+        let rho = l.fatigue.paris_c
+            * (sigma * (std::f64::consts::PI * D).sqrt()).powf(l.fatigue.paris_m)
+            / D;
+        let expected = ((1.0 - r0) / rho).ceil();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        let (mut n, mut explicit) = (0.0, 0u64);
+        let target = 0.02;
+        loop {
+            let c = tension_cycle(&l, &mut st, &mut f, sigma);
+            explicit += 1;
+            if f.yielded {
+                break;
+            }
+            let jump = (target / c.rate)
+                .floor()
+                .min(c.cycles_to_yield.floor())
+                .max(1.0);
+            l.apply_cycles(&mut st, &mut f, c.rate, jump);
+            n += jump;
+        }
+        assert!((n - expected).abs() <= 1.0, "{n} vs {expected}");
+        assert!(explicit < 30, "{explicit} explicit cycles");
+    }
+
+    #[test]
+    fn below_the_fatigue_criterion_nothing_tires() {
+        let l = law();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        for _ in 0..1000 {
+            let c = tension_cycle(&l, &mut st, &mut f, 0.83 * l.params.tensile_strength);
+            assert_eq!(c.rate, 0.0);
+            l.apply_cycles(&mut st, &mut f, c.rate, 1.0);
+        }
+        assert_eq!(st.damage, 0.0);
+        assert_eq!(f.fatigue_damage, 0.0);
+    }
+
+    #[test]
+    fn a_plastic_cycle_gets_no_fatigue_increment() {
+        let l = law();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        // Drive beyond the tensile strength in displacement: the return mapping activates.
+        l.update(
+            KN,
+            2.0 * l.params.tensile_strength / KN,
+            0.0,
+            &mut st,
+            &mut f,
+        );
+        assert!(f.yielded);
+        assert_eq!(l.cycle_rate(&f, D).rate, 0.0);
+    }
+
+    #[test]
+    fn fatigue_displacement_accumulates_as_opening_in_tension() {
+        let l = law();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
+        l.apply_cycles(&mut st, &mut f, c.rate, 100.0);
+        assert!(f.fatigue_displacement.0 > 0.0);
+        assert!((st.plastic_normal - f.fatigue_displacement.0).abs() < 1e-18);
+        // In pure tension the flow is pure opening, so κ = u^f / u_n^c exactly.
+        assert!((st.kappa - f.fatigue_displacement.0 / l.params.softening_normal).abs() < 1e-12);
+    }
+}
