@@ -7,7 +7,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Error;
 use crate::io::scene::Scene;
-use crate::run::{run_monotonic_scene, write_monotonic_outputs};
+use crate::io::scene::TestSection;
+use crate::run::{
+    run_cyclic_scene, run_monotonic_scene, write_cyclic_outputs, write_monotonic_outputs,
+};
 
 /// Arguments of `cemdem run`.
 #[derive(Debug, Args)]
@@ -45,6 +48,37 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(format!("{}", a.scene.display()));
+    if matches!(scene.file.test, TestSection::Cyclic(_)) {
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} {msg} [{bar:40}] {percent:>3}% of log(max cycles), {elapsed} elapsed",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let run = super::with_threads(threads, || {
+            run_cyclic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
+        })
+        .map_err(Error::Other)??;
+        bar.finish_and_clear();
+        write_cyclic_outputs(&run, &scene, &a.out)?;
+        let s = &run.summary;
+        println!(
+            "{}: N_f = {:.0} ({:?}) at SR {:.2}, P_max {:.1} N; initial modulus {:.0} MPa; {} explicit cycles, \
+             {} steps; {:.1} s wall on {} threads → {}",
+            a.scene.display(),
+            s.cycles_to_failure,
+            s.failure_mode,
+            s.stress_ratio,
+            s.peak_load_n,
+            s.initial_modulus_mpa,
+            s.explicit_cycles,
+            s.steps,
+            s.wall_s,
+            s.threads,
+            a.out.display()
+        );
+        return Ok(());
+    }
     let run = super::with_threads(threads, || {
         run_monotonic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
     })

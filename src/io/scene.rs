@@ -114,12 +114,100 @@ fn default_stop() -> f64 {
     0.4
 }
 
+/// Cyclic (fatigue) four-point bending under load control (haversine).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CyclicSection {
+    /// Support span L (mm).
+    pub span_mm: f64,
+    /// Distance between the loading rollers (mm).
+    pub loading_span_mm: f64,
+    /// Roller radius (mm).
+    pub roller_radius_mm: f64,
+    /// Stress ratio SR: P_max = SR × P_ult.
+    pub stress_ratio: f64,
+    /// P_ult (N); if absent, measured by a monotonic test on the same packing.
+    #[serde(default)]
+    pub ultimate_load_n: Option<f64>,
+    /// Roller speed of that monotonic test (mm/s).
+    #[serde(default = "one")]
+    pub ultimate_roller_speed_mm_s: f64,
+    /// P_min / P_max.
+    #[serde(default = "default_min_ratio")]
+    pub min_load_ratio: f64,
+    /// Load period (ms).
+    pub period_ms: f64,
+    /// Explicit cycles with ΔN = 1 before jumping.
+    #[serde(default = "default_warmup")]
+    pub warmup_cycles: u32,
+    /// Runout limit (cycles).
+    pub max_cycles: f64,
+    /// Damage increment per cycle jump; 0 runs every cycle explicitly.
+    #[serde(default = "default_jump_damage")]
+    pub jump_damage: f64,
+    /// Largest jump (cycles).
+    #[serde(default = "default_max_jump")]
+    pub max_jump: f64,
+    /// Failure when the modulus falls to this fraction of the initial modulus.
+    #[serde(default = "default_failure_ratio")]
+    pub failure_modulus_ratio: f64,
+    /// Collapse when the peak deflection exceeds this multiple of the initial one.
+    #[serde(default = "default_collapse")]
+    pub collapse_deflection_factor: f64,
+}
+
+fn default_min_ratio() -> f64 {
+    0.1
+}
+fn default_warmup() -> u32 {
+    3
+}
+fn default_jump_damage() -> f64 {
+    0.02
+}
+fn default_max_jump() -> f64 {
+    1e4
+}
+fn default_failure_ratio() -> f64 {
+    0.5
+}
+fn default_collapse() -> f64 {
+    5.0
+}
+
+/// The fatigue extension's parameters (cyclic scenes).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FatigueSection {
+    /// Use the fatigue extension; false runs the plain damage–plasticity law under cycles.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Paris coefficient C (ΔK in Pa·√m, length in m, per cycle).
+    pub paris_c: f64,
+    /// Paris exponent m.
+    pub paris_m: f64,
+    /// Fatigue criterion ω.
+    pub omega: f64,
+}
+
 /// The test section, tagged by `kind`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TestSection {
     /// Monotonic four-point bending.
     Monotonic(MonotonicSection),
+    /// Cyclic four-point bending.
+    Cyclic(CyclicSection),
+}
+
+impl TestSection {
+    /// (span, loading span, roller radius) in mm.
+    pub fn rig_mm(&self) -> (f64, f64, f64) {
+        match self {
+            TestSection::Monotonic(t) => (t.span_mm, t.loading_span_mm, t.roller_radius_mm),
+            TestSection::Cyclic(t) => (t.span_mm, t.loading_span_mm, t.roller_radius_mm),
+        }
+    }
 }
 
 /// Numerical settings.
@@ -204,6 +292,9 @@ pub struct SceneFile {
     pub material: MaterialSection,
     /// Test.
     pub test: TestSection,
+    /// Fatigue extension (cyclic scenes).
+    #[serde(default)]
+    pub fatigue: Option<FatigueSection>,
     /// Numerics.
     #[serde(default)]
     pub numerics: NumericsSection,
@@ -485,6 +576,60 @@ fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
     }
 
     match &f.test {
+        TestSection::Cyclic(t) => {
+            let sec = "test";
+            c.open(sec, "span_mm", t.span_mm, 0.0, s.length_mm)?;
+            c.open(sec, "loading_span_mm", t.loading_span_mm, 0.0, t.span_mm)?;
+            c.open(sec, "roller_radius_mm", t.roller_radius_mm, 0.0, inf)?;
+            c.open(sec, "stress_ratio", t.stress_ratio, 0.0, 1.2 + 1e-12)?;
+            if let Some(p) = t.ultimate_load_n {
+                c.open(sec, "ultimate_load_n", p, 0.0, inf)?;
+            }
+            c.open(
+                sec,
+                "ultimate_roller_speed_mm_s",
+                t.ultimate_roller_speed_mm_s,
+                0.0,
+                inf,
+            )?;
+            c.from(sec, "min_load_ratio", t.min_load_ratio, 0.0, 1.0)?;
+            c.open(sec, "period_ms", t.period_ms, 0.0, inf)?;
+            c.open(sec, "max_cycles", t.max_cycles, 0.0, inf)?;
+            c.from(sec, "jump_damage", t.jump_damage, 0.0, 1.0)?;
+            c.from(sec, "max_jump", t.max_jump, 1.0, inf)?;
+            c.open(
+                sec,
+                "failure_modulus_ratio",
+                t.failure_modulus_ratio,
+                0.0,
+                1.0,
+            )?;
+            c.open(
+                sec,
+                "collapse_deflection_factor",
+                t.collapse_deflection_factor,
+                1.0,
+                inf,
+            )?;
+            match &f.fatigue {
+                None => {
+                    return Err(InputError {
+                        file: file.to_string(),
+                        line: None,
+                        field: "fatigue".into(),
+                        value: "missing".into(),
+                        allowed:
+                            "a cyclic scene needs a [fatigue] section (paris_c, paris_m, omega)"
+                                .into(),
+                    });
+                }
+                Some(fs) => {
+                    c.from("fatigue", "paris_c", fs.paris_c, 0.0, inf)?;
+                    c.open("fatigue", "paris_m", fs.paris_m, 0.0, inf)?;
+                    c.open("fatigue", "omega", fs.omega, 0.0, 1.0)?;
+                }
+            }
+        }
         TestSection::Monotonic(t) => {
             let sec = "test";
             c.open(sec, "span_mm", t.span_mm, 0.0, s.length_mm)?;

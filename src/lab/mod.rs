@@ -1,11 +1,13 @@
 //! Virtual laboratory tests: the four-point-bending rig, data reduction and the test drivers.
 
 pub mod cracks;
+pub mod cyclic;
 pub mod four_point;
 pub mod monotonic;
 pub mod reduction;
 
 pub use cracks::{Crack, CrackMode, cracks};
+pub use cyclic::{CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, run_cyclic};
 pub use four_point::{Gauges, Rig};
 pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
 pub use reduction::BeamDims;
@@ -49,15 +51,14 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
         bond_bending: f.material.bond_bending,
     };
     let mut solver = Solver::new(law, particles, &specimen.bonds, numerics);
-    let rig = match &f.test {
-        TestSection::Monotonic(t) => Rig {
-            length: f.specimen.length_mm * 1e-3,
-            depth: f.specimen.depth_mm * 1e-3,
-            width: thickness,
-            span: t.span_mm * 1e-3,
-            loading_span: t.loading_span_mm * 1e-3,
-            roller_radius: t.roller_radius_mm * 1e-3,
-        },
+    let (span, loading_span, roller_radius) = f.test.rig_mm();
+    let rig = Rig {
+        length: f.specimen.length_mm * 1e-3,
+        depth: f.specimen.depth_mm * 1e-3,
+        width: thickness,
+        span: span * 1e-3,
+        loading_span: loading_span * 1e-3,
+        roller_radius: roller_radius * 1e-3,
     };
     four_point::install_rollers(&mut solver, &rig);
     let critical = solver.critical_time_step();
@@ -78,14 +79,23 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
     })
 }
 
-/// The loading programme of a monotonic scene, in SI.
+/// The loading programme of a monotonic scene, in SI. For a cyclic scene, the monotonic test
+/// that measures P_ult: it only needs the peak, so it stops at 90 % of the peak after it.
 pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
-    let TestSection::Monotonic(t) = &scene.file.test;
-    MonotonicProgram {
-        roller_speed: t.roller_speed_mm_s * 1e-3,
-        ramp: t.ramp_ms * 1e-3,
-        stop_load_ratio: t.stop_load_ratio,
-        max_deflection: t.max_deflection_mm * 1e-3,
-        record_every: scene.file.numerics.record_every,
+    match &scene.file.test {
+        TestSection::Monotonic(t) => MonotonicProgram {
+            roller_speed: t.roller_speed_mm_s * 1e-3,
+            ramp: t.ramp_ms * 1e-3,
+            stop_load_ratio: t.stop_load_ratio,
+            max_deflection: t.max_deflection_mm * 1e-3,
+            record_every: scene.file.numerics.record_every,
+        },
+        TestSection::Cyclic(t) => MonotonicProgram {
+            roller_speed: t.ultimate_roller_speed_mm_s * 1e-3,
+            ramp: 1e-3,
+            stop_load_ratio: 0.9,
+            max_deflection: 0.2 * scene.file.specimen.depth_mm * 1e-3,
+            record_every: scene.file.numerics.record_every,
+        },
     }
 }

@@ -3,9 +3,11 @@
 
 pub mod cracks_svg;
 pub mod curve_svg;
+pub mod degradation_svg;
 
 pub use cracks_svg::write_cracks_svg;
 pub use curve_svg::write_stress_strain_svg;
+pub use degradation_svg::write_degradation_svg;
 
 use crate::error::Error;
 

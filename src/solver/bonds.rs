@@ -55,6 +55,26 @@ impl Bond {
     pub fn is_intact(&self) -> bool {
         self.status == BondStatus::Intact
     }
+
+    /// Turns the bond into a frictional contact at `step`. The closure reference is the
+    /// plastic opening reached, and the frictional slip is set so the shear stress is
+    /// continuous at the break (a change from contact_model.md §3.8, which restarts the shear
+    /// spring from zero).
+    #[cold]
+    pub fn break_now(&mut self, step: u32) {
+        let s = &mut self.state;
+        let e_s = self.shear - s.plastic_shear;
+        s.plastic_shear = self.shear - (1.0 - s.damage) * e_s;
+        self.status = if s.kappa_normal >= 0.5 * s.kappa {
+            BondStatus::BrokenTension
+        } else {
+            BondStatus::BrokenShear
+        };
+        self.broken_step = step;
+        if self.cracked_step == u32::MAX {
+            self.cracked_step = step;
+        }
+    }
 }
 
 /// Force of a pair on its first disc (fx, fy; disc j receives the opposite) and the moments

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use super::bonds::{Bond, BondStatus, CRACK_DAMAGE, PairForce};
+use super::bonds::{Bond, CRACK_DAMAGE, PairForce};
 use super::cohesive::update_friction;
 use super::kinematics::{pair_force, pair_kinematics};
 use super::law::BondLaw;
@@ -195,7 +195,7 @@ fn bond_force<L: BondLaw>(
                 b.cracked_step = step;
             }
             if b.state.damage >= prm.break_damage {
-                break_bond(b, step);
+                b.break_now(step);
             }
         }
         (s.sigma, s.tau)
@@ -217,22 +217,6 @@ fn bond_force<L: BondLaw>(
         f.m[1] -= m;
     }
     f
-}
-
-/// Turns a bond into a frictional contact. The closure reference is the plastic opening
-/// reached, and the frictional slip is set so the shear stress is continuous at the break
-/// (a change from contact_model.md §3.8, which restarts the shear spring from zero).
-#[cold]
-fn break_bond(b: &mut Bond, step: u32) {
-    let s = &mut b.state;
-    let e_s = b.shear - s.plastic_shear;
-    s.plastic_shear = b.shear - (1.0 - s.damage) * e_s;
-    b.status = if s.kappa_normal >= 0.5 * s.kappa {
-        BondStatus::BrokenTension
-    } else {
-        BondStatus::BrokenShear
-    };
-    b.broken_step = step;
 }
 
 #[inline(always)]

@@ -1,5 +1,4 @@
-//! The monotonic pipeline as one library call: scene → specimen → rig → test → result, and
-//! the files the scene's `[outputs]` ask for.
+//! The monotonic pipeline.
 
 use std::path::Path;
 use std::time::Instant;
@@ -81,7 +80,11 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
     })
 }
 
-fn picture(s: &Solver<DamagePlastic>, rig: &lab::Rig, cracks: Vec<Crack>) -> BeamPicture {
+pub(crate) fn picture<L: crate::solver::BondLaw>(
+    s: &Solver<L>,
+    rig: &lab::Rig,
+    cracks: Vec<Crack>,
+) -> BeamPicture {
     let p = &s.particles;
     BeamPicture {
         discs: (0..p.len())

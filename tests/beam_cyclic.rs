@@ -1,0 +1,116 @@
+//! Integration tests of the virtual cyclic (fatigue) four-point-bending test on a tiny beam.
+
+use std::path::Path;
+
+use cemdem::io::scene::{Scene, TestSection};
+use cemdem::lab::CyclicEnd;
+use cemdem::run::{CyclicRun, run_cyclic_scene};
+
+fn scene(edit: impl FnOnce(&mut Scene)) -> Scene {
+    let mut s = Scene::load(Path::new("tests/data/tiny_cyclic.toml")).expect("scene loads");
+    edit(&mut s);
+    s
+}
+
+fn test_mut(s: &mut Scene) -> &mut cemdem::io::scene::CyclicSection {
+    match &mut s.file.test {
+        TestSection::Cyclic(t) => t,
+        _ => unreachable!(),
+    }
+}
+
+fn run(s: &Scene) -> CyclicRun {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    pool.install(|| run_cyclic_scene(s, &mut |_| {}))
+        .expect("run completes")
+}
+
+#[test]
+fn without_the_fatigue_extension_the_modulus_does_not_degrade() {
+    // Seed paper: the original damage-plasticity model keeps a constant modulus under cycles.
+    let s = scene(|s| {
+        s.file.fatigue.as_mut().unwrap().enabled = false;
+        test_mut(s).max_cycles = 8.0;
+    });
+    let r = run(&s);
+    assert_eq!(r.result.end, CyclicEnd::Runout);
+    assert_eq!(
+        r.result.cycles.len(),
+        8,
+        "no fatigue → no jumps, every cycle explicit"
+    );
+    for c in &r.result.cycles[3..] {
+        let ratio = c.modulus / r.result.initial_modulus;
+        assert!(
+            (ratio - 1.0).abs() < 0.03,
+            "modulus ratio {ratio} at cycle {}",
+            c.cycle
+        );
+    }
+}
+
+#[test]
+fn with_fatigue_the_modulus_degrades_and_life_falls_with_the_stress_ratio() {
+    let mut lives = Vec::new();
+    for sr in [0.80, 0.90] {
+        let s = scene(|s| {
+            let t = test_mut(s);
+            t.stress_ratio = sr;
+            t.jump_damage = 0.05;
+        });
+        let r = run(&s);
+        assert_ne!(r.result.end, CyclicEnd::Runout, "SR {sr} did not fail");
+        let n = r.result.cycles_to_failure;
+        assert!(
+            r.result.cycles.len() * 10 < n as usize,
+            "SR {sr}: {} explicit cycles for N_f = {n}",
+            r.result.cycles.len()
+        );
+        // The modulus falls monotonically on the whole (allowing small cycle-to-cycle noise).
+        let ratios: Vec<f64> = r
+            .result
+            .cycles
+            .iter()
+            .map(|c| c.modulus / r.result.initial_modulus)
+            .collect();
+        let mid = ratios[ratios.len() / 2];
+        assert!(
+            mid < 0.98 && *ratios.last().unwrap() < mid,
+            "SR {sr}: ratios {ratios:?}"
+        );
+        lives.push(n);
+    }
+    assert!(lives[1] < lives[0], "N_f should fall with SR: {lives:?}");
+}
+
+#[test]
+fn extreme_fatigue_parameters_and_loads_finish_cleanly() {
+    // C × 1e6: fails within the first explicit cycles.
+    let s = scene(|s| s.file.fatigue.as_mut().unwrap().paris_c *= 1e6);
+    let r = run(&s);
+    assert_ne!(r.result.end, CyclicEnd::Runout);
+    assert!(
+        r.result.cycles.len() <= 6,
+        "{} explicit cycles",
+        r.result.cycles.len()
+    );
+    assert!(r.result.cycles_to_failure.is_finite());
+    // C × 1e-6: a runout, reached in a handful of explicit cycles.
+    let s = scene(|s| {
+        s.file.fatigue.as_mut().unwrap().paris_c *= 1e-6;
+        test_mut(s).max_cycles = 1e5;
+    });
+    let r = run(&s);
+    assert_eq!(r.result.end, CyclicEnd::Runout);
+    assert!(r.summary.runout && !r.summary.failed);
+    assert!(r.result.cycles.iter().all(|c| c.modulus.is_finite()));
+    // SR above 1: the servo cannot reach the peak load, the beam fails in the first cycle.
+    let s = scene(|s| test_mut(s).stress_ratio = 1.1);
+    let r = run(&s);
+    assert_eq!(r.result.end, CyclicEnd::Collapse);
+    assert_eq!(r.result.cycles_to_failure, 1.0);
+    assert!(r.summary.initial_modulus_mpa.is_finite());
+}
