@@ -1,6 +1,6 @@
 //! The `cemdem` command line.
 
-use cemdem::cli::{Cli, Command, bench, run};
+use cemdem::cli::{Cli, Command, bench, run, sn, study};
 use clap::Parser;
 
 fn main() {
@@ -8,6 +8,8 @@ fn main() {
     let result = match &cli.command {
         Command::Run(a) => run::execute(a),
         Command::Bench(a) => bench::execute(a),
+        Command::Sn(a) => sn::execute(a),
+        Command::Study(a) => study::execute(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

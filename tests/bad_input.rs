@@ -185,3 +185,51 @@ fn unknown_key_in_the_test_section_and_unknown_test_kind() {
     let s = base_scene().replace("kind = \"monotonic\"", "kind = \"fatigue\"");
     expect_error("unknown-kind", &s, &["fatigue", "unknown variant"]);
 }
+
+#[test]
+fn cyclic_scene_errors() {
+    let grading = std::fs::canonicalize("data/gradings/crushed_rock_20mm.csv").unwrap();
+    let cyclic = std::fs::read_to_string("tests/data/tiny_cyclic.toml")
+        .unwrap()
+        .replace(
+            "../../data/gradings/crushed_rock_20mm.csv",
+            grading.to_str().unwrap(),
+        );
+    // Stress ratio outside (0, 1.2].
+    let s = replace_line(&cyclic, "stress_ratio", "stress_ratio = 1.5");
+    expect_error("sr-high", &s, &["test.stress_ratio", "1.5", "(0, 1.2"]);
+    // A cyclic scene needs its fatigue parameters.
+    let s =
+        cyclic.split("[fatigue]").next().unwrap().to_string() + "[numerics]\nrecord_every = 50\n";
+    expect_error("no-fatigue", &s, &["fatigue", "needs a [fatigue] section"]);
+    // ω outside (0, 1).
+    let s = replace_line(&cyclic, "omega", "omega = 1.4");
+    expect_error("omega", &s, &["fatigue.omega", "1.4", "(0, 1)"]);
+}
+
+#[test]
+fn sn_rejects_bad_stress_ratios_and_samples_nothing() {
+    let dir = std::env::temp_dir().join(format!("cemdem-bad-{}-sn", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out");
+    for bad in ["0.7,1.5", "0,0.8", "-0.2"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_cemdem"))
+            .args([
+                "sn",
+                "tests/data/tiny_cyclic.toml",
+                "--stress-ratios",
+                bad,
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("--stress-ratios") && err.contains("(0, 1.2]"),
+            "{bad}: {err}"
+        );
+        assert!(!out.exists());
+    }
+}

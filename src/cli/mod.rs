@@ -2,6 +2,8 @@
 
 pub mod bench;
 pub mod run;
+pub mod sn;
+pub mod study;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +23,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Measure nanoseconds per bonded contact-step and per particle-step.
     Bench(bench::BenchArgs),
+    /// S–N points of a cyclic scene at several stress ratios.
+    Sn(sn::SnArgs),
+    /// Error against run time of a fidelity setting.
+    Study(study::StudyArgs),
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (0 = all cores).

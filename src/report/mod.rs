@@ -4,14 +4,16 @@
 pub mod cracks_svg;
 pub mod curve_svg;
 pub mod degradation_svg;
+pub mod sn_svg;
 
 pub use cracks_svg::write_cracks_svg;
 pub use curve_svg::write_stress_strain_svg;
 pub use degradation_svg::write_degradation_svg;
+pub use sn_svg::write_sn_svg;
 
 use crate::error::Error;
 
-/// Converts a plotters error to the library error.
-pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
+/// Converts a plotters error to the library error (used by every figure writer).
+pub fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
     Error::Other(format!("plot: {e:?}"))
 }

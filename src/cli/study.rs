@@ -1,0 +1,227 @@
+//! `cemdem study cycle-jump <scene.toml> --out <dir>`: error against run time of cycle jumping.
+//!
+//! Runs the cyclic test with every cycle explicit (ΔN = 1, the reference) and with each
+//! jump tolerance (damage increment per jump), on the same packing, and writes
+//! `error_vs_runtime.csv` and `error_vs_runtime.svg`.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use plotters::prelude::*;
+
+use crate::error::{Error, InputError};
+use crate::io::output::{OutputDir, write_file};
+use crate::io::scene::{Scene, TestSection};
+use crate::lab::CycleRecord;
+use crate::report::plot_err;
+use crate::run::run_cyclic_scene;
+
+/// Fidelity knobs that can be studied.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Knob {
+    /// Damage increment per cycle jump.
+    CycleJump,
+}
+
+/// Arguments of `cemdem study`.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    /// The knob.
+    pub knob: Knob,
+    /// Cyclic scene file.
+    pub scene: PathBuf,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Jump tolerances to compare with the ΔN = 1 reference.
+    #[arg(long, value_delimiter = ',', default_value = "0.1,0.05,0.02,0.01")]
+    pub tolerances: Vec<f64>,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+struct Row {
+    setting: f64,
+    wall_s: f64,
+    n_f: f64,
+    explicit: usize,
+    err_nf: f64,
+    err_curve: f64,
+}
+
+/// Modulus ratio of the reference at cycle `n` (linear interpolation).
+fn ratio_at(reference: &[CycleRecord], e0: f64, n: f64) -> f64 {
+    let k = reference.partition_point(|c| c.cycle < n);
+    if k == 0 {
+        return reference[0].modulus / e0;
+    }
+    if k >= reference.len() {
+        return reference[reference.len() - 1].modulus / e0;
+    }
+    let (a, b) = (&reference[k - 1], &reference[k]);
+    let t = (n - a.cycle) / (b.cycle - a.cycle);
+    (a.modulus + t * (b.modulus - a.modulus)) / e0
+}
+
+/// Executes `cemdem study`.
+pub fn execute(a: &StudyArgs) -> Result<(), Error> {
+    let Knob::CycleJump = a.knob;
+    let scene = Scene::load(&a.scene)?;
+    if !matches!(scene.file.test, TestSection::Cyclic(_)) {
+        return Err(InputError {
+            file: a.scene.display().to_string(),
+            line: None,
+            field: "test.kind".into(),
+            value: "monotonic".into(),
+            allowed: "the cycle-jump study needs a cyclic scene".into(),
+        }
+        .into());
+    }
+    let dir = OutputDir::create(&a.out)?;
+    let run_with = |tol: f64| {
+        let mut sc = scene.clone();
+        if let TestSection::Cyclic(t) = &mut sc.file.test {
+            t.jump_damage = tol;
+        }
+        super::with_threads(a.threads, || run_cyclic_scene(&sc, &mut |_| {}))
+            .map_err(Error::Other)?
+    };
+    eprintln!("reference: every cycle explicit (ΔN = 1) …");
+    let reference = run_with(0.0)?;
+    let (r_ref, s_ref) = (&reference.result, &reference.summary);
+    eprintln!(
+        "  N_f = {:.0}, {:.1} s",
+        s_ref.cycles_to_failure, s_ref.wall_s
+    );
+    let mut rows = vec![Row {
+        setting: 0.0,
+        wall_s: s_ref.wall_s,
+        n_f: s_ref.cycles_to_failure,
+        explicit: s_ref.explicit_cycles,
+        err_nf: 0.0,
+        err_curve: 0.0,
+    }];
+    for &tol in &a.tolerances {
+        let run = run_with(tol)?;
+        let (r, s) = (&run.result, &run.summary);
+        let e0 = r.initial_modulus;
+        let sq: f64 = r
+            .cycles
+            .iter()
+            .map(|c| {
+                (c.modulus / e0 - ratio_at(&r_ref.cycles, r_ref.initial_modulus, c.cycle)).powi(2)
+            })
+            .sum();
+        let row = Row {
+            setting: tol,
+            wall_s: s.wall_s,
+            n_f: s.cycles_to_failure,
+            explicit: s.explicit_cycles,
+            err_nf: (s.cycles_to_failure / s_ref.cycles_to_failure - 1.0).abs(),
+            err_curve: (sq / r.cycles.len().max(1) as f64).sqrt(),
+        };
+        eprintln!(
+            "  tolerance {tol}: N_f = {:.0} (error {:.2} %), curve RMS {:.4}, {} explicit cycles, {:.1} s ({:.1}× faster)",
+            row.n_f,
+            row.err_nf * 100.0,
+            row.err_curve,
+            row.explicit,
+            row.wall_s,
+            s_ref.wall_s / row.wall_s
+        );
+        rows.push(row);
+    }
+    let mut csv = String::from(
+        "jump_damage,wall_s,speedup,cycles_to_failure,explicit_cycles,rel_error_cycles_to_failure,rms_error_modulus_ratio\n",
+    );
+    for r in &rows {
+        csv.push_str(&format!(
+            "{},{:.3},{:.2},{},{},{:.5},{:.5}\n",
+            r.setting,
+            r.wall_s,
+            s_ref.wall_s / r.wall_s,
+            r.n_f,
+            r.explicit,
+            r.err_nf,
+            r.err_curve
+        ));
+    }
+    write_file(&dir.file("error_vs_runtime.csv"), csv.as_bytes())?;
+    plot(
+        &dir.file("error_vs_runtime.svg"),
+        &rows[1..],
+        &a.scene.display().to_string(),
+    )?;
+    dir.commit()?;
+    Ok(())
+}
+
+fn plot(path: &std::path::Path, rows: &[Row], scene: &str) -> Result<(), Error> {
+    let floor = 1e-4;
+    let wmin = rows.iter().map(|r| r.wall_s).fold(f64::INFINITY, f64::min) / 2.0;
+    let wmax = rows.iter().map(|r| r.wall_s).fold(0.0, f64::max) * 2.0;
+    let emax = rows
+        .iter()
+        .map(|r| r.err_nf.max(r.err_curve))
+        .fold(0.01, f64::max)
+        * 2.0;
+    let root = SVGBackend::new(path, (800, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Cycle jumping: error against wall time — {scene}"),
+            ("sans-serif", 18),
+        )
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(64)
+        .build_cartesian_2d(
+            (wmin.max(1e-3)..wmax.max(1e-2)).log_scale(),
+            (floor..emax).log_scale(),
+        )
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time (s, log)")
+        .y_desc("error against ΔN = 1 (–, log)")
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    let nf: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.wall_s, r.err_nf.max(floor)))
+        .collect();
+    let cv: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| (r.wall_s, r.err_curve.max(floor)))
+        .collect();
+    chart
+        .draw_series(nf.iter().map(|&p| Circle::new(p, 6, BLUE.filled())))
+        .map_err(plot_err)?
+        .label("relative error of N_f")
+        .legend(|(x, y)| Circle::new((x + 10, y), 6, BLUE.filled()));
+    chart
+        .draw_series(cv.iter().map(|&p| TriangleMarker::new(p, 7, RED.filled())))
+        .map_err(plot_err)?
+        .label("RMS error of the modulus-ratio curve")
+        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, RED.filled()));
+    for r in rows {
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("tol {}", r.setting),
+                (r.wall_s, r.err_nf.max(floor) * 1.3),
+                ("sans-serif", 12),
+            )))
+            .map_err(plot_err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
