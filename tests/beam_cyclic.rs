@@ -33,7 +33,9 @@ fn without_the_fatigue_extension_the_modulus_does_not_degrade() {
     // Seed paper: the original damage-plasticity model keeps a constant modulus under cycles.
     let s = scene(|s| {
         s.file.fatigue.as_mut().unwrap().enabled = false;
-        test_mut(s).max_cycles = 8.0;
+        let t = test_mut(s);
+        t.max_cycles = 8.0;
+        t.jump_damage = 0.0;
     });
     let r = run(&s);
     assert_eq!(r.result.end, CyclicEnd::Runout);

@@ -41,6 +41,17 @@ pub struct StudyArgs {
     pub threads: usize,
 }
 
+/// The cached ΔN = 1 reference run.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Reference {
+    key: String,
+    cycles_to_failure: f64,
+    wall_s: f64,
+    explicit_cycles: usize,
+    initial_modulus: f64,
+    cycles: Vec<CycleRecord>,
+}
+
 struct Row {
     setting: f64,
     wall_s: f64,
@@ -87,13 +98,44 @@ pub fn execute(a: &StudyArgs) -> Result<(), Error> {
         super::with_threads(a.threads, || run_cyclic_scene(&sc, &mut |_| {}))
             .map_err(Error::Other)?
     };
-    eprintln!("reference: every cycle explicit (ΔN = 1) …");
-    let reference = run_with(0.0)?;
-    let (r_ref, s_ref) = (&reference.result, &reference.summary);
+    // The ΔN = 1 reference is expensive: cache it beside the output, keyed by the scene text
+    // and the code version.
+    let cache = a.out.with_extension("reference.json");
+    let key = format!(
+        "{}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        std::fs::read_to_string(&a.scene).unwrap_or_default()
+    );
+    let cached: Option<Reference> = std::fs::read_to_string(&cache)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Reference>(&t).ok())
+        .filter(|r| r.key == key);
+    let reference = match cached {
+        Some(r) => {
+            eprintln!("reference (ΔN = 1) from {}", cache.display());
+            r
+        }
+        None => {
+            eprintln!("reference: every cycle explicit (ΔN = 1) …");
+            let run = run_with(0.0)?;
+            let r = Reference {
+                key: key.clone(),
+                cycles_to_failure: run.summary.cycles_to_failure,
+                wall_s: run.summary.wall_s,
+                explicit_cycles: run.summary.explicit_cycles,
+                initial_modulus: run.result.initial_modulus,
+                cycles: run.result.cycles.clone(),
+            };
+            let text = serde_json::to_string(&r).map_err(|e| Error::Other(e.to_string()))?;
+            write_file(&cache, text.as_bytes())?;
+            r
+        }
+    };
     eprintln!(
         "  N_f = {:.0}, {:.1} s",
-        s_ref.cycles_to_failure, s_ref.wall_s
+        reference.cycles_to_failure, reference.wall_s
     );
+    let s_ref = &reference;
     let mut rows = vec![Row {
         setting: 0.0,
         wall_s: s_ref.wall_s,
@@ -110,7 +152,8 @@ pub fn execute(a: &StudyArgs) -> Result<(), Error> {
             .cycles
             .iter()
             .map(|c| {
-                (c.modulus / e0 - ratio_at(&r_ref.cycles, r_ref.initial_modulus, c.cycle)).powi(2)
+                (c.modulus / e0 - ratio_at(&reference.cycles, reference.initial_modulus, c.cycle))
+                    .powi(2)
             })
             .sum();
         let row = Row {

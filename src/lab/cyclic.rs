@@ -6,9 +6,11 @@
 //! stiffness measured while seating and re-measured every explicit cycle, and τ = T/20.
 //!
 //! Cycles: a few warm-up cycles with ΔN = 1, then each explicit cycle is followed by one
-//! deterministic end-of-cycle pass over all bonds that applies ΔN cycles of Paris damage. ΔN is
-//! capped by a damage increment per jump and by the number of cycles that would bring the
-//! contact closest to yield onto its yield surface, so no contact can cross it inside a jump.
+//! deterministic end-of-cycle pass over all bonds that applies ΔN − 1 further cycles: Paris
+//! damage for bonds that stayed below their yield surface, and the repeated plastic increment
+//! for bonds that ratcheted on it. ΔN is capped by a damage increment per jump (for both kinds
+//! of increment) and by the number of cycles that would bring the tiring contact closest to
+//! yield onto its yield surface, so no contact crosses it inside a jump.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -43,7 +45,7 @@ pub struct CyclicProgram {
 }
 
 /// One explicit cycle.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize)]
 pub struct CycleRecord {
     /// Cycle count N when this explicit cycle ran.
     pub cycle: f64,
@@ -115,6 +117,7 @@ pub fn run_cyclic(
     let mut cycles = Vec::new();
     let mut n = 0.0f64;
     let mut explicit = 0u32;
+    let mut last_jump = 1.0f64;
     let mut e_init = f64::NAN;
     let mut d_first = f64::NAN;
     let mut modulus_drop = None;
@@ -166,11 +169,19 @@ pub fn run_cyclic(
             .zip(s.extras.par_iter())
             .filter(|(b, _)| b.is_intact())
             .map(|(b, f)| {
-                let c = law.cycle_rate(f, b.area / thickness);
-                (c.rate, c.cycles_to_yield)
+                let c = law.cycle_rate(&b.state, f, b.area / thickness);
+                (c.rate.max(c.plastic_rate), c.cycles_to_yield)
             })
             .reduce(|| (0.0, f64::INFINITY), |a, b| (a.0.max(b.0), a.1.min(b.1)));
-        let jump = if explicit < prog.warmup_cycles || prog.jump_damage <= 0.0 || rate_max <= 0.0 {
+        // After a jump, one settling cycle (ΔN = 1) lets the load redistribute before the next
+        // jump is sized: the first cycle after a jump carries the re-equilibration, and
+        // extrapolating its increments over-predicts damage.
+        let settling = last_jump > 1.0;
+        let jump = if explicit < prog.warmup_cycles
+            || prog.jump_damage <= 0.0
+            || rate_max <= 0.0
+            || settling
+        {
             1.0
         } else {
             (prog.jump_damage / rate_max)
@@ -186,15 +197,16 @@ pub fn run_cyclic(
             .zip(s.extras.par_iter_mut())
             .for_each(|(b, f)| {
                 if !b.is_intact() {
-                    f.reset_cycle();
+                    f.reset_cycle(&b.state);
                     return;
                 }
-                let c = law.cycle_rate(f, b.area / thickness);
+                let c = law.cycle_rate(&b.state, f, b.area / thickness);
                 let exhausted = law.apply_cycles(&mut b.state, f, c.rate, jump);
                 if exhausted || b.state.damage >= law.params.break_damage {
                     b.break_now(step);
                 }
             });
+        last_jump = jump;
         cycles.push(CycleRecord {
             cycle: n + 1.0,
             modulus,

@@ -50,6 +50,12 @@ pub struct FatigueState {
     pub fatigue_damage: f64,
     /// Accumulated fatigue displacement (normal, shear) (m), for output.
     pub fatigue_displacement: (f64, f64),
+    /// Irreversible state at the start of the cycle (κ, κ_normal, u_n^p, u_s^p), so that the
+    /// plastic increment of a cycle that yielded can be extrapolated over a jump.
+    pub start: [f64; 4],
+    /// Plastic κ increment of the previous explicit cycle and the jump that followed it, to
+    /// measure how fast ratcheting decays (0 if that cycle did not yield).
+    pub previous_ratchet: (f64, f64),
 }
 
 impl Default for FatigueState {
@@ -62,13 +68,22 @@ impl Default for FatigueState {
             yielded: false,
             fatigue_damage: 0.0,
             fatigue_displacement: (0.0, 0.0),
+            start: [0.0; 4],
+            previous_ratchet: (0.0, 1.0),
         }
     }
 }
 
 impl FatigueState {
-    /// Forgets the extremes of the finished cycle.
-    pub fn reset_cycle(&mut self) {
+    /// Forgets the extremes of the finished cycle and records the state the next one starts
+    /// from.
+    pub fn reset_cycle(&mut self, st: &BondState) {
+        self.start = [
+            st.kappa,
+            st.kappa_normal,
+            st.plastic_normal,
+            st.plastic_shear,
+        ];
         self.r_max = 0.0;
         self.seq_max = 0.0;
         self.seq_min = f64::INFINITY;
@@ -135,6 +150,9 @@ impl BondLaw for DamagePlasticFatigue {
 pub struct CycleRate {
     /// Paris rate dD_f/dN of the finished cycle (0 if it was not a fatigue cycle).
     pub rate: f64,
+    /// Damage added by plasticity in the finished cycle, if it yielded (ratcheting; a jump
+    /// extrapolates it).
+    pub plastic_rate: f64,
     /// Largest number of cycles this bond can jump before it would reach its yield surface,
     /// (1 − D_f)(1 − r_max)/ρ (infinite if it is not tiring).
     pub cycles_to_yield: f64,
@@ -144,10 +162,19 @@ impl DamagePlasticFatigue {
     /// Paris rate of a finished cycle for a bond of fatigue length `d` (m), or 0 if the cycle
     /// was plastic (shift factor 0) or below the fatigue criterion:
     /// `dD_f/dN = C (ΔK)^m / d`, `ΔK = Δσ_eq sqrt(π d)`, `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`.
-    pub fn cycle_rate(&self, f: &FatigueState, d: f64) -> CycleRate {
-        if f.yielded || f.r_max < self.fatigue.omega || f.r_max >= 1.0 {
+    pub fn cycle_rate(&self, st: &BondState, f: &FatigueState, d: f64) -> CycleRate {
+        if f.yielded {
+            let d_start = 1.0 - (-f.start[0]).exp();
             return CycleRate {
                 rate: 0.0,
+                plastic_rate: (st.damage - d_start).max(0.0),
+                cycles_to_yield: f64::INFINITY,
+            };
+        }
+        if f.r_max < self.fatigue.omega || f.r_max >= 1.0 {
+            return CycleRate {
+                rate: 0.0,
+                plastic_rate: 0.0,
                 cycles_to_yield: f64::INFINITY,
             };
         }
@@ -156,6 +183,7 @@ impl DamagePlasticFatigue {
         let rate = self.fatigue.paris_c * dk.powf(self.fatigue.paris_m) / d;
         CycleRate {
             rate,
+            plastic_rate: 0.0,
             cycles_to_yield: if rate > 0.0 {
                 (1.0 - f.fatigue_damage) * (1.0 - f.r_max) / rate
             } else {
@@ -164,11 +192,14 @@ impl DamagePlasticFatigue {
         }
     }
 
-    /// Applies `cycles` fatigue cycles at `rate` (from [`Self::cycle_rate`]) and resets the
-    /// cycle's extremes (contact_model.md §5.4). The fatigue damage increment is converted to
-    /// an irreversible displacement along the flow direction at the cycle's peak stress, which
-    /// enters κ through the same law as plastic flow, so D = 1 − (1 − D_static)(1 − D_f).
-    /// Returns true if D_f reached 1 (the bond is fully tired).
+    /// Applies `cycles` cycles after an explicit one and resets the cycle's extremes
+    /// (contact_model.md §5.4–5.6). A fatigue cycle gets `cycles` Paris increments at `rate`
+    /// (from [`Self::cycle_rate`]): the fatigue damage increment is converted to an
+    /// irreversible displacement along the flow direction at the cycle's peak stress, which
+    /// enters κ through the same law as plastic flow, so D = 1 − (1 − D_static)(1 − D_f). A
+    /// cycle that yielded got its plastic increment in the explicit cycle; over a jump that
+    /// increment (κ and u^p) is repeated for the `cycles − 1` skipped cycles, as cycle-jump
+    /// methods extrapolate every internal variable. Returns true if D_f reached 1.
     pub fn apply_cycles(
         &self,
         st: &mut BondState,
@@ -177,7 +208,33 @@ impl DamagePlasticFatigue {
         cycles: f64,
     ) -> bool {
         let mut exhausted = false;
-        if rate > 0.0 && cycles > 0.0 {
+        let ratchet = if f.yielded {
+            st.kappa - f.start[0]
+        } else {
+            0.0
+        };
+        if f.yielded && cycles > 1.0 {
+            // Ratcheting decays (shake-down): per-cycle ratio q from the last two explicit
+            // cycles, q = (δκ_k / δκ_prev)^(1/ΔN_prev); the skipped cycles add
+            // δ (q + q² + … + q^(ΔN−1)). Without a previous ratcheting cycle, assume no decay
+            // over one cycle only (the jump cap keeps that short).
+            let (prev, prev_jump) = f.previous_ratchet;
+            let k = if prev > 0.0 && ratchet > 0.0 {
+                let q = (ratchet / prev).powf(1.0 / prev_jump.max(1.0)).min(1.0);
+                if q < 1.0 - 1e-9 {
+                    q * (1.0 - q.powf(cycles - 1.0)) / (1.0 - q)
+                } else {
+                    cycles - 1.0
+                }
+            } else {
+                1.0f64.min(cycles - 1.0)
+            };
+            st.kappa += k * (st.kappa - f.start[0]);
+            st.kappa_normal += k * (st.kappa_normal - f.start[1]);
+            st.plastic_normal += k * (st.plastic_normal - f.start[2]);
+            st.plastic_shear += k * (st.plastic_shear - f.start[3]);
+            st.damage = 1.0 - (-st.kappa).exp();
+        } else if rate > 0.0 && cycles > 0.0 {
             let p = &self.params;
             let old = f.fatigue_damage;
             let mut new = old + rate * cycles;
@@ -203,7 +260,8 @@ impl DamagePlasticFatigue {
             f.fatigue_displacement.0 += dlambda * ms;
             f.fatigue_displacement.1 += dlambda * mt;
         }
-        f.reset_cycle();
+        f.previous_ratchet = (ratchet, cycles);
+        f.reset_cycle(st);
         exhausted
     }
 }
@@ -235,7 +293,7 @@ mod tests {
             let u = st.plastic_normal + s / ((1.0 - st.damage) * KN);
             l.update(KN, u, 0.0, st, f);
         }
-        l.cycle_rate(f, D)
+        l.cycle_rate(st, f, D)
     }
 
     #[test]
@@ -343,7 +401,34 @@ mod tests {
             &mut f,
         );
         assert!(f.yielded);
-        assert_eq!(l.cycle_rate(&f, D).rate, 0.0);
+        let c = l.cycle_rate(&st, &f, D);
+        assert_eq!(c.rate, 0.0);
+        assert!(c.plastic_rate > 0.0);
+    }
+
+    #[test]
+    fn a_jump_extrapolates_the_decaying_plastic_increment_of_a_yielding_cycle() {
+        let l = law();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        let uy = l.params.tensile_strength / KN;
+        // A cycle that ratchets: open a little beyond yield.
+        l.update(KN, uy + 1e-7, 0.0, &mut st, &mut f);
+        let (k1, up1) = (st.kappa, st.plastic_normal);
+        assert!(f.yielded && k1 > 0.0);
+        // Without an earlier ratcheting cycle, one skipped cycle is extrapolated.
+        l.apply_cycles(&mut st, &mut f, 0.0, 10.0);
+        assert!((st.kappa / (2.0 * k1) - 1.0).abs() < 1e-12);
+        assert!((st.plastic_normal / (2.0 * up1) - 1.0).abs() < 1e-12);
+        assert!(!f.yielded && f.start[0] == st.kappa);
+        // A second ratcheting cycle with half the increment: q = 0.5 per cycle over the
+        // 10-cycle jump, so the next 4 skipped cycles add δ (q + q² + q³ + q⁴).
+        let (k2, d2) = (st.kappa, 0.5 * k1 * 0.5f64.powf(9.0));
+        st.kappa += d2;
+        f.yielded = true;
+        l.apply_cycles(&mut st, &mut f, 0.0, 5.0);
+        let q = (d2 / k1).powf(1.0 / 10.0);
+        let sum = q + q * q + q.powi(3) + q.powi(4);
+        assert!(((st.kappa - k2) / (d2 * (1.0 + sum)) - 1.0).abs() < 1e-9);
     }
 
     #[test]
