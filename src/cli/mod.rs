@@ -37,3 +37,22 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Re
         .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
     Ok(pool.install(f))
 }
+
+/// Loads a scene and checks that it describes a cyclic test (`what` names the command).
+pub fn load_cyclic(
+    path: &std::path::Path,
+    what: &str,
+) -> Result<crate::io::scene::Scene, crate::error::Error> {
+    let scene = crate::io::scene::Scene::load(path)?;
+    if !matches!(scene.file.test, crate::io::scene::TestSection::Cyclic(_)) {
+        return Err(crate::error::InputError {
+            file: path.display().to_string(),
+            line: None,
+            field: "test.kind".into(),
+            value: "monotonic".into(),
+            allowed: format!("{what} needs a cyclic scene"),
+        }
+        .into());
+    }
+    Ok(scene)
+}

@@ -7,7 +7,7 @@ use clap::Args;
 
 use crate::error::{Error, InputError};
 use crate::io::output::{OutputDir, write_file};
-use crate::io::scene::{Scene, TestSection};
+use crate::io::scene::TestSection;
 use crate::report::write_sn_svg;
 use crate::run::run_cyclic_scene;
 
@@ -45,17 +45,7 @@ pub struct SnPoint {
 
 /// Executes `cemdem sn`.
 pub fn execute(a: &SnArgs) -> Result<(), Error> {
-    let scene = Scene::load(&a.scene)?;
-    if !matches!(scene.file.test, TestSection::Cyclic(_)) {
-        return Err(InputError {
-            file: a.scene.display().to_string(),
-            line: None,
-            field: "test.kind".into(),
-            value: "monotonic".into(),
-            allowed: "`cemdem sn` needs a cyclic scene".into(),
-        }
-        .into());
-    }
+    let scene = super::load_cyclic(&a.scene, "`cemdem sn`")?;
     for &sr in &a.stress_ratios {
         if !(sr > 0.0 && sr <= 1.2) {
             return Err(InputError {

@@ -9,9 +9,9 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::io::output::{OutputDir, write_file};
-use crate::io::scene::{Scene, TestSection};
+use crate::io::scene::TestSection;
 use crate::lab::CycleRecord;
 use crate::report::plot_err;
 use crate::run::run_cyclic_scene;
@@ -78,17 +78,7 @@ fn ratio_at(reference: &[CycleRecord], e0: f64, n: f64) -> f64 {
 /// Executes `cemdem study`.
 pub fn execute(a: &StudyArgs) -> Result<(), Error> {
     let Knob::CycleJump = a.knob;
-    let scene = Scene::load(&a.scene)?;
-    if !matches!(scene.file.test, TestSection::Cyclic(_)) {
-        return Err(InputError {
-            file: a.scene.display().to_string(),
-            line: None,
-            field: "test.kind".into(),
-            value: "monotonic".into(),
-            allowed: "the cycle-jump study needs a cyclic scene".into(),
-        }
-        .into());
-    }
+    let scene = super::load_cyclic(&a.scene, "the cycle-jump study")?;
     let dir = OutputDir::create(&a.out)?;
     let run_with = |tol: f64| {
         let mut sc = scene.clone();
