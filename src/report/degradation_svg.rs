@@ -18,50 +18,38 @@ pub fn write_degradation_svg(path: &Path, r: &CyclicResult, title: &str) -> Resu
     root.fill(&WHITE).map_err(plot_err)?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
     let (left, right) = root.split_horizontally(550);
-    {
-        let mut chart = ChartBuilder::on(&left)
-            .margin(14)
-            .x_label_area_size(44)
-            .y_label_area_size(56)
-            .caption("linear cycle axis", ("sans-serif", 15))
-            .build_cartesian_2d(0.0..nmax, 0.0..ymax)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("cycles N")
-            .y_desc("flexural modulus / initial (–), seed eq. 16")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(plot_err)?;
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
-            .map_err(plot_err)?;
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-            .map_err(plot_err)?;
+    // The two panels differ only in the x coordinate type (linear or log), hence a macro.
+    macro_rules! panel {
+        ($area:expr, $caption:expr, $x_range:expr, $x_desc:expr) => {{
+            let mut chart = ChartBuilder::on(&$area)
+                .margin(14)
+                .x_label_area_size(44)
+                .y_label_area_size(56)
+                .caption($caption, ("sans-serif", 15))
+                .build_cartesian_2d($x_range, 0.0..ymax)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc($x_desc)
+                .y_desc("flexural modulus / initial (–), seed eq. 16")
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(plot_err)?;
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
+                .map_err(plot_err)?;
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+                .map_err(plot_err)?;
+        }};
     }
-    {
-        let mut chart = ChartBuilder::on(&right)
-            .margin(14)
-            .x_label_area_size(44)
-            .y_label_area_size(56)
-            .caption("log cycle axis", ("sans-serif", 15))
-            .build_cartesian_2d((1.0..nmax.max(10.0)).log_scale(), 0.0..ymax)
-            .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("cycles N (log)")
-            .y_desc("flexural modulus / initial (–)")
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(plot_err)?;
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
-            .map_err(plot_err)?;
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-            .map_err(plot_err)?;
-    }
+    panel!(left, "linear cycle axis", 0.0..nmax, "cycles N");
+    panel!(
+        right,
+        "log cycle axis",
+        (1.0..nmax.max(10.0)).log_scale(),
+        "cycles N (log)"
+    );
     root.present().map_err(plot_err)?;
     Ok(())
 }
