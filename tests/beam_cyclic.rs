@@ -116,3 +116,47 @@ fn extreme_fatigue_parameters_and_loads_finish_cleanly() {
     assert_eq!(r.result.cycles_to_failure, 1.0);
     assert!(r.summary.initial_modulus_mpa.is_finite());
 }
+
+#[test]
+fn a_thousand_times_stiffer_beam_is_stable_with_the_automatic_time_step() {
+    // E0 × 1000 shrinks the critical time step by √1000, and the beam's vibration period by
+    // the same factor, so the load period is shortened by √1000 to stay as quasi-static. The
+    // stiff beam gets the peak load of the base beam (given, not measured: with σt0 and u_c
+    // unchanged it is a very ductile material whose own monotonic test is long), so both stay
+    // nearly elastic and the modulus must scale with E0.
+    let base = scene(|s| {
+        let t = test_mut(s);
+        t.max_cycles = 5.0;
+        t.jump_damage = 0.0;
+    });
+    let rb = run(&base);
+    let stiff = scene(|s| {
+        s.file.material.contact_modulus_gpa *= 1000.0;
+        let t = test_mut(s);
+        t.max_cycles = 5.0;
+        t.jump_damage = 0.0;
+        t.period_ms /= 1000f64.sqrt();
+        t.ultimate_load_n = Some(rb.summary.ultimate_load_n);
+    });
+    let rs = run(&stiff);
+    assert!(
+        rs.summary.time_step_s < rb.summary.time_step_s / 25.0,
+        "time step not reduced"
+    );
+    assert_eq!(
+        rs.result.cycles.len(),
+        5,
+        "{:?} {:?}",
+        rs.result.end,
+        rs.result.cycles
+    );
+    for c in &rs.result.cycles {
+        assert!(c.modulus.is_finite() && c.modulus > 0.0, "cycle {c:?}");
+        assert!(c.max_deflection.is_finite() && c.peak_load.is_finite());
+    }
+    let ratio = rs.result.initial_modulus / rb.result.initial_modulus;
+    assert!(
+        (700.0..1300.0).contains(&ratio),
+        "modulus ratio {ratio} for a 1000× stiffer contact"
+    );
+}

@@ -201,7 +201,7 @@ pub fn run_cyclic(
                     return;
                 }
                 let c = law.cycle_rate(&b.state, f, b.area / thickness);
-                let exhausted = law.apply_cycles(&mut b.state, f, c.rate, jump);
+                let exhausted = law.apply_cycles(b.kn, &mut b.state, f, c.rate, jump);
                 if exhausted || b.state.damage >= law.params.break_damage {
                     b.break_now(step);
                 }

@@ -120,8 +120,10 @@ pub fn run_monotonic<L: BondLaw>(
             return Err(Error::sim(
                 SimFailure::EnergyBlowUp,
                 format!(
-                    "kinetic energy {ke:.3e} J exceeds the work input {work:.3e} J at step {}; \
-                     lower numerics.time_step_factor",
+                    "kinetic energy {ke:.3e} J exceeds twice the work input {work:.3e} J at \
+                     step {}: either the loading is too fast for this stiffness and strength \
+                     (lower the roller speed; the impact stress grows as sqrt(E0) × speed) or \
+                     the time step is unstable (lower numerics.time_step_factor)",
                     s.step_count
                 ),
             ));

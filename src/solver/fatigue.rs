@@ -200,8 +200,15 @@ impl DamagePlasticFatigue {
     /// cycle that yielded got its plastic increment in the explicit cycle; over a jump that
     /// increment (κ and u^p) is repeated for the `cycles − 1` skipped cycles, as cycle-jump
     /// methods extrapolate every internal variable. Returns true if D_f reached 1.
+    ///
+    /// The fatigue displacement is capped at the bond's elastic opening at the cycle's peak
+    /// (`kn` is the bond's intact normal stiffness per area, Pa/m): a fatigue increment may
+    /// unload the bond to zero stress at that peak but never drive it past zero. Without the
+    /// cap, Δu = Δκ u_c can exceed the elastic range many times over when σt0/k_n ≪ u_c (a
+    /// stiff or ductile bond, or a long jump), and the bond snaps into compression.
     pub fn apply_cycles(
         &self,
+        kn: f64,
         st: &mut BondState,
         f: &mut FatigueState,
         rate: f64,
@@ -251,14 +258,21 @@ impl DamagePlasticFatigue {
             let (ms, mt) = (p.tan_dilation / norm, m_tau / norm);
             let c_n = ms.max(0.0) / p.softening_normal;
             let dlambda = dkappa / (c_n + mt.abs() / p.softening_shear);
-            st.plastic_normal += dlambda * ms;
-            st.plastic_shear += dlambda * mt;
+            // Elastic opening at the cycle's peak (before this increment's damage).
+            let k_sec = (1.0 - st.damage) * kn;
+            let (sigma, _) = f.peak;
+            let open_n = (sigma / k_sec).max(0.0);
+            let open_s = (tau / (k_sec / p.stiffness_ratio)).abs();
+            let du_n = (dlambda * ms).clamp(-open_n, open_n);
+            let du_s = (dlambda * mt).clamp(-open_s, open_s);
+            st.plastic_normal += du_n;
+            st.plastic_shear += du_s;
             st.kappa += dkappa;
             st.kappa_normal += dlambda * c_n;
             st.damage = 1.0 - (-st.kappa).exp();
             f.fatigue_damage = new;
-            f.fatigue_displacement.0 += dlambda * ms;
-            f.fatigue_displacement.1 += dlambda * mt;
+            f.fatigue_displacement.0 += du_n;
+            f.fatigue_displacement.1 += du_s;
         }
         f.previous_ratchet = (ratchet, cycles);
         f.reset_cycle(st);
@@ -334,7 +348,7 @@ mod tests {
                     "rate {} vs {rho}",
                     c.rate
                 );
-                l.apply_cycles(&mut st, &mut f, c.rate, 1.0);
+                l.apply_cycles(KN, &mut st, &mut f, c.rate, 1.0);
                 // Damage composition: no static damage before yield, so D = D_f.
                 assert!((st.damage - f.fatigue_damage).abs() < 1e-9);
                 n += 1;
@@ -368,7 +382,7 @@ mod tests {
                 .floor()
                 .min(c.cycles_to_yield.floor())
                 .max(1.0);
-            l.apply_cycles(&mut st, &mut f, c.rate, jump);
+            l.apply_cycles(KN, &mut st, &mut f, c.rate, jump);
             n += jump;
         }
         assert!((n - expected).abs() <= 1.0, "{n} vs {expected}");
@@ -382,7 +396,7 @@ mod tests {
         for _ in 0..1000 {
             let c = tension_cycle(&l, &mut st, &mut f, 0.83 * l.params.tensile_strength);
             assert_eq!(c.rate, 0.0);
-            l.apply_cycles(&mut st, &mut f, c.rate, 1.0);
+            l.apply_cycles(KN, &mut st, &mut f, c.rate, 1.0);
         }
         assert_eq!(st.damage, 0.0);
         assert_eq!(f.fatigue_damage, 0.0);
@@ -416,7 +430,7 @@ mod tests {
         let (k1, up1) = (st.kappa, st.plastic_normal);
         assert!(f.yielded && k1 > 0.0);
         // Without an earlier ratcheting cycle, one skipped cycle is extrapolated.
-        l.apply_cycles(&mut st, &mut f, 0.0, 10.0);
+        l.apply_cycles(KN, &mut st, &mut f, 0.0, 10.0);
         assert!((st.kappa / (2.0 * k1) - 1.0).abs() < 1e-12);
         assert!((st.plastic_normal / (2.0 * up1) - 1.0).abs() < 1e-12);
         assert!(!f.yielded && f.start[0] == st.kappa);
@@ -425,7 +439,7 @@ mod tests {
         let (k2, d2) = (st.kappa, 0.5 * k1 * 0.5f64.powf(9.0));
         st.kappa += d2;
         f.yielded = true;
-        l.apply_cycles(&mut st, &mut f, 0.0, 5.0);
+        l.apply_cycles(KN, &mut st, &mut f, 0.0, 5.0);
         let q = (d2 / k1).powf(1.0 / 10.0);
         let sum = q + q * q + q.powi(3) + q.powi(4);
         assert!(((st.kappa - k2) / (d2 * (1.0 + sum)) - 1.0).abs() < 1e-9);
@@ -436,7 +450,7 @@ mod tests {
         let l = law();
         let (mut st, mut f) = (BondState::default(), FatigueState::default());
         let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
-        l.apply_cycles(&mut st, &mut f, c.rate, 100.0);
+        l.apply_cycles(KN, &mut st, &mut f, c.rate, 100.0);
         assert!(f.fatigue_displacement.0 > 0.0);
         assert!((st.plastic_normal - f.fatigue_displacement.0).abs() < 1e-18);
         // In pure tension the flow is pure opening, so κ = u^f / u_n^c exactly.
