@@ -1,11 +1,19 @@
-//! `cemdem bench`: cost of the solver step on a bonded beam under load.
+//! `cemdem bench`: cost of the solver step on a bonded beam under load, at several beam sizes
+//! and thread counts, with the memory per disc.
+//!
+//! Each (size, threads) case runs in a child process of its own (`cemdem bench --child …`), so
+//! the peak resident set size it reports (`VmHWM` of `/proc/self/status`) belongs to that case
+//! alone: packing, bonding and stepping one beam.
 
 use std::path::PathBuf;
+use std::process::Command;
 use std::time::Instant;
 
 use clap::Args;
+use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+use crate::io::output::write_file;
 use crate::io::scene::Scene;
 use crate::lab::{self, Prepared};
 use crate::solver::DamagePlastic;
@@ -25,32 +33,132 @@ pub struct BenchArgs {
     /// Thread counts to measure, comma separated (0 = all cores).
     #[arg(long, default_value = "1,0", value_delimiter = ',')]
     pub threads: Vec<usize>,
+    /// Approximate disc counts of scaled beams (length, depth and spans scaled together, the
+    /// grading kept), comma separated; without it the scene's own beam is measured.
+    #[arg(long, value_delimiter = ',')]
+    pub discs: Vec<usize>,
+    /// Also write the table as CSV to this file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Internal: measure one case in this process and print it as one JSON line.
+    #[arg(long, hide = true)]
+    pub child: bool,
+}
+
+/// One measured case.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Case {
+    threads: usize,
+    discs: usize,
+    bonds: usize,
+    contacts: usize,
+    ns_per_bond_step: f64,
+    ns_per_particle_step: f64,
+    /// Bytes held by the solver's arrays.
+    solver_bytes: usize,
+    /// Peak resident set size of the whole process (bytes), 0 if unknown.
+    peak_rss_bytes: usize,
+    /// Time to pack, bond and install the beam (s).
+    setup_s: f64,
 }
 
 /// Executes `cemdem bench`.
 pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     let scene = Scene::load(&a.scene)?;
+    if a.child {
+        let t = a.threads.first().copied().unwrap_or(1);
+        let target = a.discs.first().copied();
+        let case = super::with_threads(t, || measure(&scene, target, a.steps, a.repeats, t))
+            .map_err(Error::Other)??;
+        println!(
+            "{}",
+            serde_json::to_string(&case).map_err(|e| Error::Other(e.to_string()))?
+        );
+        return Ok(());
+    }
     println!(
-        "scene {}; {} steps × {} repeats, median",
+        "scene {}; {} steps × {} repeats, median; one process per case",
         a.scene.display(),
         a.steps,
         a.repeats
     );
-    println!("threads | discs | bonds | ns/bond-step | ns/particle-step | steps/s");
-    for &t in &a.threads {
-        let row = super::with_threads(t, || measure(&scene, a.steps, a.repeats))
-            .map_err(Error::Other)??;
-        println!(
-            "{:>7} | {:>5} | {:>5} | {:>12.2} | {:>16.2} | {:>7.0}",
-            rayon_threads(t),
-            row.0,
-            row.1,
-            row.2,
-            row.3,
-            1e9 / (row.3 * row.0 as f64)
-        );
+    println!(
+        "threads | discs | bonds | ns/bond-step | ns/particle-step | speed-up | solver B/disc | peak RSS B/disc"
+    );
+    let sizes: Vec<Option<usize>> = if a.discs.is_empty() {
+        vec![None]
+    } else {
+        a.discs.iter().map(|&n| Some(n)).collect()
+    };
+    let mut csv = String::from(
+        "threads,discs,bonds,contacts,ns_per_bond_step,ns_per_particle_step,speedup,\
+         solver_bytes_per_disc,peak_rss_bytes_per_disc,setup_s\n",
+    );
+    for size in sizes {
+        let mut single = None;
+        for &t in &a.threads {
+            let c = child_case(a, size, t)?;
+            let base = *single.get_or_insert(c.ns_per_particle_step);
+            let speedup = base / c.ns_per_particle_step;
+            let per_disc = |b: usize| b as f64 / c.discs as f64;
+            println!(
+                "{:>7} | {:>5} | {:>5} | {:>12.2} | {:>16.2} | {:>8.2} | {:>13.0} | {:>15.0}",
+                c.threads,
+                c.discs,
+                c.bonds,
+                c.ns_per_bond_step,
+                c.ns_per_particle_step,
+                speedup,
+                per_disc(c.solver_bytes),
+                per_disc(c.peak_rss_bytes)
+            );
+            csv.push_str(&format!(
+                "{},{},{},{},{:.3},{:.3},{:.3},{:.1},{:.1},{:.2}\n",
+                c.threads,
+                c.discs,
+                c.bonds,
+                c.contacts,
+                c.ns_per_bond_step,
+                c.ns_per_particle_step,
+                speedup,
+                per_disc(c.solver_bytes),
+                per_disc(c.peak_rss_bytes),
+                c.setup_s
+            ));
+        }
+    }
+    if let Some(path) = &a.csv {
+        write_file(path, csv.as_bytes())?;
     }
     Ok(())
+}
+
+/// Runs one case in a child process and parses its JSON line.
+fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case, Error> {
+    let exe = std::env::current_exe().map_err(|e| Error::Other(e.to_string()))?;
+    let mut cmd = Command::new(exe);
+    cmd.arg("bench")
+        .arg(&a.scene)
+        .arg("--child")
+        .arg(format!("--steps={}", a.steps))
+        .arg(format!("--repeats={}", a.repeats))
+        .arg(format!("--threads={}", rayon_threads(threads)));
+    if let Some(n) = size {
+        cmd.arg(format!("--discs={n}"));
+    }
+    let out = cmd
+        .output()
+        .map_err(|e| Error::Other(format!("cannot start the benchmark child: {e}")))?;
+    if !out.status.success() {
+        return Err(Error::Other(format!(
+            "benchmark case (threads {threads}, discs {size:?}) failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().last().unwrap_or_default();
+    serde_json::from_str(line)
+        .map_err(|e| Error::Other(format!("unreadable benchmark result {line:?}: {e}")))
 }
 
 fn rayon_threads(t: usize) -> usize {
@@ -61,12 +169,47 @@ fn rayon_threads(t: usize) -> usize {
     }
 }
 
-/// (discs, bonds, ns per bond-step, ns per particle-step).
-fn measure(scene: &Scene, steps: u64, repeats: usize) -> Result<(usize, usize, f64, f64), Error> {
+/// Peak resident set size of this process (bytes), from `/proc/self/status`; 0 elsewhere.
+fn peak_rss_bytes() -> usize {
+    let Ok(status) = std::fs::read_to_string("/proc/self/status") else {
+        return 0;
+    };
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<usize>().ok())
+        .map_or(0, |kb| kb * 1024)
+}
+
+/// Discs of the scene's beam per unit of geometric scale², found by packing it once.
+fn scale_for(scene: &Scene, target: usize) -> Result<f64, Error> {
+    let spec = scene.packing_spec();
+    let base = crate::specimen::generate(&spec, scene.file.specimen.bond_gap_ratio)?;
+    let n0 = base.packing.r.len().max(1);
+    Ok((target as f64 / n0 as f64).sqrt())
+}
+
+/// Packs the (scaled) beam, loads it a little and times the step.
+fn measure(
+    scene: &Scene,
+    target: Option<usize>,
+    steps: u64,
+    repeats: usize,
+    threads: usize,
+) -> Result<Case, Error> {
+    let t_setup = Instant::now();
+    let mut scene = scene.clone();
+    if let Some(n) = target {
+        let s = scale_for(&scene, n)?;
+        scene.file.specimen.length_mm *= s;
+        scene.file.specimen.depth_mm *= s;
+        scene.file.test.scale_spans(s);
+    }
     let law = DamagePlastic {
         params: scene.cohesive_params(),
     };
-    let Prepared { mut solver, .. } = lab::prepare(scene, law)?;
+    let Prepared { mut solver, .. } = lab::prepare(&scene, law)?;
+    let setup_s = t_setup.elapsed().as_secs_f64();
     // Load the beam a little so bonds are strained, as in a test.
     let speed = 5e-4;
     solver.rollers[2].vy = -speed;
@@ -85,14 +228,15 @@ fn measure(scene: &Scene, steps: u64, repeats: usize) -> Result<(usize, usize, f
     times.sort_by(f64::total_cmp);
     let t = times[times.len() / 2];
     let (n, b) = (solver.particles.len(), solver.bonds.len());
-    eprintln!(
-        "  ({} unbonded contact candidates in the Verlet list)",
-        solver.contacts.pairs.len()
-    );
-    Ok((
-        n,
-        b,
-        t * 1e9 / (steps as f64 * b as f64),
-        t * 1e9 / (steps as f64 * n as f64),
-    ))
+    Ok(Case {
+        threads,
+        discs: n,
+        bonds: b,
+        contacts: solver.contacts.pairs.len(),
+        ns_per_bond_step: t * 1e9 / (steps as f64 * b as f64),
+        ns_per_particle_step: t * 1e9 / (steps as f64 * n as f64),
+        solver_bytes: solver.heap_bytes(),
+        peak_rss_bytes: peak_rss_bytes(),
+        setup_s,
+    })
 }

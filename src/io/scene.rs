@@ -201,7 +201,21 @@ pub enum TestSection {
 }
 
 impl TestSection {
-    /// (span, loading span, roller radius) in mm.
+    /// Scales the spans by `factor` (the roller radius stays).
+    pub fn scale_spans(&mut self, factor: f64) {
+        match self {
+            TestSection::Monotonic(t) => {
+                t.span_mm *= factor;
+                t.loading_span_mm *= factor;
+            }
+            TestSection::Cyclic(t) => {
+                t.span_mm *= factor;
+                t.loading_span_mm *= factor;
+            }
+        }
+    }
+
+    /// Support span, loading span and roller radius (mm).
     pub fn rig_mm(&self) -> (f64, f64, f64) {
         match self {
             TestSection::Monotonic(t) => (t.span_mm, t.loading_span_mm, t.roller_radius_mm),

@@ -31,6 +31,16 @@ impl Contacts {
         }
     }
 
+    /// Bytes held by the list's arrays (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.pairs.capacity() * std::mem::size_of::<(u32, u32)>()
+            + (self.shear.capacity()
+                + self.slip.capacity()
+                + self.ref_x.capacity()
+                + self.ref_y.capacity())
+                * std::mem::size_of::<f64>()
+    }
+
     /// True if some disc moved more than 0.4 skin since the last rebuild.
     pub fn needs_rebuild(&self, p: &Particles) -> bool {
         if self.ref_x.len() != p.len() {

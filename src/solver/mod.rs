@@ -150,6 +150,41 @@ impl<L: BondLaw> Solver<L> {
             .count()
     }
 
+    /// Bytes held by the solver's arrays (capacity, not length): discs, bonds, law extras,
+    /// contact list, slabs and force buffers. The rollers' few candidate lists are left out.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let p = &self.particles;
+        let f64s = [
+            &p.x,
+            &p.y,
+            &p.vx,
+            &p.vy,
+            &p.omega,
+            &p.theta,
+            &p.radius,
+            &p.mass,
+            &p.inertia,
+            &p.inv_mass,
+            &p.inv_inertia,
+            &p.x0,
+            &p.y0,
+            &self.fx,
+            &self.fy,
+            &self.torque,
+            &self.ext_fy,
+        ]
+        .iter()
+        .map(|v| v.capacity())
+        .sum::<usize>();
+        f64s * size_of::<f64>()
+            + self.bonds.capacity() * size_of::<Bond>()
+            + self.extras.capacity() * size_of::<L::Extra>()
+            + self.bond_pairs.capacity() * size_of::<(u32, u32)>()
+            + self.contacts.heap_bytes()
+            + self.slabs.heap_bytes()
+    }
+
     /// Number of bonds that are no longer intact.
     pub fn broken_bonds(&self) -> usize {
         self.bonds.iter().filter(|b| !b.is_intact()).count()

@@ -24,6 +24,12 @@ pub struct Slabs {
 const MIN_SLAB: usize = 256;
 
 impl Slabs {
+    /// Bytes held by the boundary arrays (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        (self.start.capacity() + self.bonds.capacity() + self.contacts.capacity())
+            * std::mem::size_of::<usize>()
+    }
+
     /// Builds slabs for `n` discs and pair lists sorted by (i, j) with i < j.
     pub fn build(n: usize, bonds: &[(u32, u32)], contacts: &[(u32, u32)]) -> Self {
         let mut reach: Vec<usize> = (0..n).collect();
