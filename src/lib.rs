@@ -7,13 +7,15 @@
 //!
 //! Data flow: [`io::scene`] → [`specimen::generate`] → [`solver::Solver`] driven by a
 //! [`lab`] test → [`lab::MonotonicResult`] → [`report`] and [`io::output`];
-//! [`run::run_monotonic_scene`] chains them.
+//! [`run::run_monotonic_scene`] chains them; [`ensemble`] runs many re-packed specimens and
+//! turns their scatter into statistics.
 
 #![warn(missing_docs)]
 // Structure-of-arrays kernels index several arrays by the same disc or bond id.
 #![allow(clippy::needless_range_loop)]
 
 pub mod cli;
+pub mod ensemble;
 pub mod error;
 pub mod io;
 pub mod lab;

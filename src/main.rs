@@ -1,6 +1,6 @@
 //! The `cemdem` command line.
 
-use cemdem::cli::{Cli, Command, bench, run, sn, study};
+use cemdem::cli::{Cli, Command, bench, ensemble, run, sn, study};
 use clap::Parser;
 
 fn main() {
@@ -10,6 +10,7 @@ fn main() {
         Command::Bench(a) => bench::execute(a),
         Command::Sn(a) => sn::execute(a),
         Command::Study(a) => study::execute(a),
+        Command::Ensemble(a) => ensemble::execute(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -5,18 +5,21 @@
 //! the peak resident set size it reports (`VmHWM` of `/proc/self/status`) belongs to that case
 //! alone: packing, bonding and stepping one beam.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
 use clap::Args;
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
+use crate::error::{Error, InputError};
 use crate::io::output::write_file;
 use crate::io::scene::Scene;
-use crate::lab::{self, Prepared};
-use crate::solver::DamagePlastic;
+use crate::lab::four_point::install_rollers;
+use crate::lab::{self, Rig};
+use crate::solver::grid::pairs_within;
+use crate::solver::{DamagePlastic, Numerics, Particles, Solver};
+use crate::specimen::packing::spatial_order;
 
 /// Arguments of `cemdem bench`.
 #[derive(Debug, Args)]
@@ -37,6 +40,14 @@ pub struct BenchArgs {
     /// grading kept), comma separated; without it the scene's own beam is measured.
     #[arg(long, value_delimiter = ',')]
     pub discs: Vec<usize>,
+    /// Step the discs of this file (`x y r` in metres per line, `#` comments) instead of a
+    /// packed specimen, bonded where the centre distance is below `--bond-factor` × (r1 + r2),
+    /// in a 4PB rig of span 180 mm and loading span 60 mm: the set-up of the YADE peer script.
+    #[arg(long)]
+    pub disc_file: Option<PathBuf>,
+    /// Bond rule of `--disc-file`.
+    #[arg(long, default_value_t = 1.05)]
+    pub bond_factor: f64,
     /// Also write the table as CSV to this file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -68,8 +79,15 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     if a.child {
         let t = a.threads.first().copied().unwrap_or(1);
         let target = a.discs.first().copied();
-        let case = super::with_threads(t, || measure(&scene, target, a.steps, a.repeats, t))
-            .map_err(Error::Other)??;
+        let case = super::with_threads(t, || {
+            let t_setup = Instant::now();
+            let solver = match &a.disc_file {
+                Some(f) => peer_beam(&scene, f, a.bond_factor)?,
+                None => scaled_beam(&scene, target)?,
+            };
+            measure(solver, t_setup, a.steps, a.repeats, t)
+        })
+        .map_err(Error::Other)??;
         println!(
             "{}",
             serde_json::to_string(&case).map_err(|e| Error::Other(e.to_string()))?
@@ -142,7 +160,11 @@ fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case
         .arg("--child")
         .arg(format!("--steps={}", a.steps))
         .arg(format!("--repeats={}", a.repeats))
-        .arg(format!("--threads={}", rayon_threads(threads)));
+        .arg(format!("--threads={}", rayon_threads(threads)))
+        .arg(format!("--bond-factor={}", a.bond_factor));
+    if let Some(f) = &a.disc_file {
+        cmd.arg("--disc-file").arg(f);
+    }
     if let Some(n) = size {
         cmd.arg(format!("--discs={n}"));
     }
@@ -189,15 +211,8 @@ fn scale_for(scene: &Scene, target: usize) -> Result<f64, Error> {
     Ok((target as f64 / n0 as f64).sqrt())
 }
 
-/// Packs the (scaled) beam, loads it a little and times the step.
-fn measure(
-    scene: &Scene,
-    target: Option<usize>,
-    steps: u64,
-    repeats: usize,
-    threads: usize,
-) -> Result<Case, Error> {
-    let t_setup = Instant::now();
+/// Packs and installs the scene's beam, scaled to about `target` discs.
+fn scaled_beam(scene: &Scene, target: Option<usize>) -> Result<Solver<DamagePlastic>, Error> {
     let mut scene = scene.clone();
     if let Some(n) = target {
         let s = scale_for(&scene, n)?;
@@ -208,7 +223,114 @@ fn measure(
     let law = DamagePlastic {
         params: scene.cohesive_params(),
     };
-    let Prepared { mut solver, .. } = lab::prepare(&scene, law)?;
+    Ok(lab::prepare(&scene, law)?.solver)
+}
+
+/// Disc centres x, y and radii (m).
+type Discs = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// Reads a peer-benchmark disc file: `x y r` (m) per line, `#` comments.
+fn read_discs(path: &Path) -> Result<Discs, Error> {
+    let name = path.display().to_string();
+    let bad = |line: Option<usize>, value: String, allowed: &str| InputError {
+        file: name.clone(),
+        line,
+        field: "x y r".into(),
+        value,
+        allowed: allowed.into(),
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad(None, e.to_string(), "a readable text file"))?;
+    let (mut x, mut y, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(str::parse)
+            .collect::<Result<Vec<f64>, _>>()
+            .ok()
+            .filter(|v| v.len() == 3 && v[2] > 0.0 && v.iter().all(|c| c.is_finite()))
+            .ok_or_else(|| {
+                bad(
+                    Some(k + 1),
+                    line.to_string(),
+                    "three finite numbers in metres, r > 0",
+                )
+            })?;
+        x.push(v[0]);
+        y.push(v[1]);
+        r.push(v[2]);
+    }
+    if x.is_empty() {
+        return Err(bad(None, "no discs".into(), "at least one `x y r` line").into());
+    }
+    Ok((x, y, r))
+}
+
+/// The discs of a peer-benchmark file, bonded by the peer's rule, in the peer's rig, with the
+/// scene's material (the cost of a step does not depend on the parameter values).
+fn peer_beam(scene: &Scene, path: &Path, factor: f64) -> Result<Solver<DamagePlastic>, Error> {
+    let (x, y, r) = read_discs(path)?;
+    let r_max = r.iter().cloned().fold(0.0, f64::max);
+    let (x, y, r) = spatial_order(&x, &y, &r, 4.0 * r_max);
+    let pairs: Vec<(u32, u32)> = pairs_within(&x, &y, &r, 2.0 * (factor - 1.0) * r_max)
+        .into_iter()
+        .filter(|&(i, j)| {
+            let (i, j) = (i as usize, j as usize);
+            (x[j] - x[i]).hypot(y[j] - y[i]) < factor * (r[i] + r[j])
+        })
+        .collect();
+    let f = &scene.file;
+    let thickness = f.specimen.thickness_mm * 1e-3;
+    let particles = Particles::from_discs(&x, &y, &r, 2500.0, thickness);
+    let numerics = Numerics {
+        damping: f.numerics.damping,
+        dt: 0.0,
+        thickness,
+        bond_width_ratio: f.material.bond_width_ratio,
+        bond_bending: f.material.bond_bending,
+    };
+    let law = DamagePlastic {
+        params: scene.cohesive_params(),
+    };
+    let mut solver = Solver::new(law, particles, &pairs, numerics);
+    let extent = |c: &[f64]| {
+        let hi = c
+            .iter()
+            .zip(&r)
+            .map(|(v, q)| v + q)
+            .fold(f64::MIN, f64::max);
+        let lo = c
+            .iter()
+            .zip(&r)
+            .map(|(v, q)| v - q)
+            .fold(f64::MAX, f64::min);
+        hi - lo
+    };
+    let rig = Rig {
+        length: extent(&x),
+        depth: extent(&y),
+        width: thickness,
+        span: 0.180,
+        loading_span: 0.060,
+        roller_radius: 0.005,
+    };
+    install_rollers(&mut solver, &rig);
+    solver.numerics.dt = f.numerics.time_step_factor * solver.critical_time_step();
+    Ok(solver)
+}
+
+/// Loads the beam a little and times the step.
+fn measure(
+    mut solver: Solver<DamagePlastic>,
+    t_setup: Instant,
+    steps: u64,
+    repeats: usize,
+    threads: usize,
+) -> Result<Case, Error> {
     let setup_s = t_setup.elapsed().as_secs_f64();
     // Load the beam a little so bonds are strained, as in a test.
     let speed = 5e-4;

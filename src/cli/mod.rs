@@ -1,6 +1,7 @@
 //! Command-line interface: one file per subcommand.
 
 pub mod bench;
+pub mod ensemble;
 pub mod run;
 pub mod sn;
 pub mod study;
@@ -27,6 +28,8 @@ pub enum Command {
     Sn(sn::SnArgs),
     /// Error against run time of a fidelity setting.
     Study(study::StudyArgs),
+    /// Run many independently packed specimens and the statistics of their scatter.
+    Ensemble(ensemble::EnsembleArgs),
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (0 = all cores).

@@ -301,7 +301,7 @@ fn relocate_stuck_fillers(
 
 /// Renumbers discs column by column of cells of side `cell` (y within a column), so that
 /// bonded neighbours sit close together in memory.
-fn spatial_order(x: &[f64], y: &[f64], r: &[f64], cell: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+pub fn spatial_order(x: &[f64], y: &[f64], r: &[f64], cell: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut idx: Vec<usize> = (0..x.len()).collect();
     idx.sort_by(|&a, &b| {
         let (ca, cb) = ((x[a] / cell).floor() as i64, (x[b] / cell).floor() as i64);

@@ -1,0 +1,170 @@
+//! `cemdem ensemble <scene.toml> --samples N --out <dir> [--stress-ratios …] [--resume]`.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::ensemble::summary::summarise;
+use crate::ensemble::{self, EnsembleSpec, Member, members_csv, run_members, scene_key};
+use crate::error::{Error, InputError};
+use crate::io::output::{write_file, write_json};
+use crate::io::scene::{Scene, TestSection};
+use crate::report::ensemble_svg::{write_degradation_overlay_svg, write_ecdf_svg, write_psn_svg};
+
+/// Arguments of `cemdem ensemble`.
+#[derive(Debug, Args)]
+pub struct EnsembleArgs {
+    /// Scene file; its `specimen.seed` is the base seed of the members' packing seeds.
+    pub scene: PathBuf,
+    /// Number of members (independently packed specimens) per stress ratio.
+    #[arg(long)]
+    pub samples: usize,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Worker threads (0 = all cores); members run one per task.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Reuse the member files of an interrupted run of the same scene; run only the missing.
+    #[arg(long)]
+    pub resume: bool,
+    /// Stress ratios of a cyclic ensemble, comma separated, each in (0, 1.2].
+    #[arg(long, value_delimiter = ',')]
+    pub stress_ratios: Vec<f64>,
+}
+
+fn bad(field: &str, value: String, allowed: &str) -> Error {
+    InputError {
+        file: "command line".into(),
+        line: None,
+        field: field.into(),
+        value,
+        allowed: allowed.into(),
+    }
+    .into()
+}
+
+/// Executes `cemdem ensemble`.
+pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
+    let start = Instant::now();
+    if a.samples == 0 {
+        return Err(bad("--samples", "0".into(), "an integer ≥ 1"));
+    }
+    if let Some(sr) = a.stress_ratios.iter().find(|&&sr| !(sr > 0.0 && sr <= 1.2)) {
+        return Err(bad("--stress-ratios", format!("{sr}"), "each in (0, 1.2]"));
+    }
+    let scene = Scene::load(&a.scene)?;
+    if !a.stress_ratios.is_empty() && !matches!(scene.file.test, TestSection::Cyclic(_)) {
+        return Err(bad(
+            "--stress-ratios",
+            format!("{:?}", a.stress_ratios),
+            "only with a cyclic scene",
+        ));
+    }
+    let text = std::fs::read_to_string(&a.scene).unwrap_or_default();
+    let key = scene_key(&text);
+    let spec = EnsembleSpec {
+        scene,
+        samples: a.samples,
+        stress_ratios: a.stress_ratios.clone(),
+        out: a.out.clone(),
+    };
+    let total = ensemble::plan(&spec).len() as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} members, ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let failures = Mutex::new(Vec::new());
+    let done = |m: &Member| {
+        if let Some(e) = &m.error
+            && let Ok(mut f) = failures.lock()
+        {
+            f.push(format!("member {} (seed {}): {e}", m.index, m.seed));
+        }
+        bar.inc(1);
+    };
+    let members = super::with_threads(a.threads, || run_members(&spec, key, a.resume, &done))
+        .map_err(Error::Other)??;
+    bar.finish_and_clear();
+    for f in failures.lock().map(|f| f.clone()).unwrap_or_default() {
+        eprintln!("warning: {f} (excluded from the statistics)");
+    }
+
+    write_file(
+        &a.out.join("ensemble.csv"),
+        members_csv(&members).as_bytes(),
+    )?;
+    let mut summary = summarise(
+        &members,
+        &a.scene.display().to_string(),
+        spec.scene.file.specimen.seed,
+        a.samples,
+    );
+    summary.wall_s = start.elapsed().as_secs_f64();
+    write_json(&a.out.join("summary.json"), &summary)?;
+    let column = |name: &str| -> Vec<f64> {
+        members
+            .iter()
+            .filter_map(|m| m.values.get(name).copied())
+            .collect()
+    };
+    match spec.scene.file.test {
+        TestSection::Monotonic(_) => {
+            for (name, desc) in [
+                ("flexural_strength_mpa", "flexural strength (MPa)"),
+                ("flexural_modulus_mpa", "flexural modulus (MPa)"),
+                ("strain_at_peak", "flexural strain at peak (–)"),
+            ] {
+                write_ecdf_svg(
+                    &a.out.join(format!("ecdf_{name}.svg")),
+                    &column(name),
+                    desc,
+                    &format!("{} members: {desc}", members.len()),
+                )?;
+            }
+        }
+        TestSection::Cyclic(_) => {
+            write_ecdf_svg(
+                &a.out.join("ecdf_log10_cycles_to_failure.svg"),
+                &column("log10_cycles_to_failure"),
+                "log10 cycles to failure (runouts at their count)",
+                &format!("{} member runs: fatigue life", members.len()),
+            )?;
+            write_psn_svg(&a.out.join("psn.svg"), &members, &summary)?;
+            write_degradation_overlay_svg(&a.out.join("degradation_overlay.svg"), &members)?;
+        }
+    }
+    for g in &summary.groups {
+        let label = g
+            .stress_ratio
+            .map_or(String::new(), |sr| format!("SR {sr}: "));
+        let show = |name: &str| {
+            g.outputs.get(name).map(|d| {
+                format!(
+                    "{name} mean {:.4} sd {:.4} CoV {:.3}",
+                    d.mean, d.std_dev, d.cov
+                )
+            })
+        };
+        for name in [
+            "flexural_strength_mpa",
+            "flexural_modulus_mpa",
+            "log10_cycles_to_failure",
+        ] {
+            if let Some(s) = show(name) {
+                println!("{label}{s}");
+            }
+        }
+    }
+    println!(
+        "{} member runs in {:.1} s → {}",
+        members.len(),
+        summary.wall_s,
+        a.out.display()
+    );
+    Ok(())
+}
