@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use cemdem::error::SimFailure;
 use cemdem::io::scene::{Scene, TestSection};
 use cemdem::lab::CyclicEnd;
 use cemdem::run::{CyclicRun, run_cyclic_scene};
@@ -159,4 +160,32 @@ fn a_thousand_times_stiffer_beam_is_stable_with_the_automatic_time_step() {
         (700.0..1300.0).contains(&ratio),
         "modulus ratio {ratio} for a 1000× stiffer contact"
     );
+}
+
+#[test]
+fn an_unstable_time_step_in_a_cyclic_test_is_a_classified_error_not_nan() {
+    // Twice the critical step and more: the leapfrog scheme diverges; the runtime guard of the
+    // cyclic driver must stop it with a classified error before any NaN reaches an output.
+    let s = scene(|s| {
+        s.file.numerics.time_step_factor = 2.5;
+        let t = test_mut(s);
+        t.ultimate_load_n = Some(20.0);
+        t.max_cycles = 3.0;
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let r = pool.install(|| run_cyclic_scene(&s, &mut |_| {}));
+    match r {
+        Err(cemdem::error::Error::Simulation { kind, .. }) => assert!(
+            matches!(
+                kind,
+                SimFailure::UnstableTimeStep | SimFailure::EnergyBlowUp
+            ),
+            "{kind}"
+        ),
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(r) => panic!("finished: {:?}", r.result.cycles),
+    }
 }

@@ -106,11 +106,17 @@ pub fn run_cyclic(
     let mut travel = 0.0f64;
 
     // Seating: ramp the load from 0 to P_min over one period.
+    // Energy guard: cumulative positive work of the rollers, against the kinetic energy.
+    let mut work = 0.0f64;
     for k in 0..steps_per_cycle {
         let target = prog.p_min * (k + 1) as f64 / steps_per_cycle as f64;
         let rate = prog.p_min / prog.period;
-        travel += servo(s, target, rate, stiffness, tau, dt);
-        check_finite(s)?;
+        let dx = servo(s, target, rate, stiffness, tau, dt);
+        travel += dx;
+        work += (load(s) * dx).max(0.0);
+        if k % 50 == 0 {
+            check_health(s, work)?;
+        }
     }
     let (mut x_min_seen, mut p_min_seen) = (travel, load(s));
 
@@ -132,8 +138,10 @@ pub fn run_cyclic(
             let target = prog.p_min + (prog.p_max - prog.p_min) * phase.sin().powi(2);
             let rate = (prog.p_max - prog.p_min) * (2.0 * phase).sin() * std::f64::consts::PI
                 / prog.period;
-            travel += servo(s, target, rate, stiffness, tau, dt);
+            let dx = servo(s, target, rate, stiffness, tau, dt);
+            travel += dx;
             let p = load(s);
+            work += (p * dx).max(0.0);
             if p > p_peak {
                 p_peak = p;
                 d_peak = gauges.deflection(&s.particles);
@@ -141,7 +149,7 @@ pub fn run_cyclic(
             }
             if k % 50 == 0 {
                 d_max = d_max.max(gauges.deflection(&s.particles));
-                check_finite(s)?;
+                check_health(s, work)?;
             }
         }
         let p_end = load(s);
@@ -280,13 +288,25 @@ fn servo(
     v * dt
 }
 
-fn check_finite(s: &Solver<DamagePlasticFatigue>) -> Result<()> {
-    if s.particles.y.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(Error::sim(
+/// Runtime guard: finite positions, and kinetic energy within twice the work put in.
+fn check_health(s: &Solver<DamagePlasticFatigue>, work: f64) -> Result<()> {
+    if !s.particles.y.iter().all(|v| v.is_finite()) {
+        return Err(Error::sim(
             SimFailure::UnstableTimeStep,
             format!("non-finite disc positions at step {}", s.step_count),
-        ))
+        ));
     }
+    let ke = s.particles.kinetic_energy();
+    if ke > 2.0 * work + 1e-12 {
+        return Err(Error::sim(
+            SimFailure::EnergyBlowUp,
+            format!(
+                "kinetic energy {ke:.3e} J exceeds twice the work input {work:.3e} J at step {} \
+                 of the cyclic test: the load period is too short for this beam, or the time \
+                 step is unstable (lower numerics.time_step_factor)",
+                s.step_count
+            ),
+        ));
+    }
+    Ok(())
 }

@@ -147,6 +147,7 @@ pub fn write_psn_svg(path: &Path, members: &[Member], s: &EnsembleSummary) -> Re
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font((FONT, 13))
