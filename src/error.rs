@@ -46,6 +46,9 @@ pub enum SimFailure {
     NoContactNetwork,
     /// The discs could not be packed to the requested porosity within the overlap tolerance.
     PackingFailed,
+    /// The test was too fast for the beam: the rising branch has too few recorded points for
+    /// a modulus (the load is an impact response, not a quasi-static one).
+    NotQuasiStatic,
 }
 
 impl fmt::Display for SimFailure {
@@ -55,6 +58,7 @@ impl fmt::Display for SimFailure {
             SimFailure::EnergyBlowUp => "energy_blow_up",
             SimFailure::NoContactNetwork => "no_contact_network",
             SimFailure::PackingFailed => "packing_failed",
+            SimFailure::NotQuasiStatic => "not_quasi_static",
         };
         f.write_str(s)
     }

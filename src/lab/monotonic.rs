@@ -161,7 +161,17 @@ pub fn run_monotonic<L: BondLaw>(
     let rising = &curve[..=peak_index.min(curve.len().saturating_sub(1))];
     let defl: Vec<f64> = rising.iter().map(|c| c.deflection).collect();
     let loads: Vec<f64> = rising.iter().map(|c| c.load).collect();
-    let k = chord_stiffness(&defl, &loads, 0.1 * peak_load, 0.4 * peak_load).unwrap_or(f64::NAN);
+    let Some(k) = chord_stiffness(&defl, &loads, 0.1 * peak_load, 0.4 * peak_load) else {
+        return Err(Error::sim(
+            SimFailure::NotQuasiStatic,
+            format!(
+                "fewer than two recorded points between 10 and 40 % of the peak load on the \
+                 rising branch ({} points up to the peak): the test is too fast for this beam; \
+                 lower the roller speed, or record more often (numerics.record_every)",
+                rising.len()
+            ),
+        ));
+    };
     Ok(MonotonicResult {
         peak_load,
         flexural_strength: dims.flexural_stress(peak_load),
