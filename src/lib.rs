@@ -23,3 +23,4 @@ pub mod report;
 pub mod run;
 pub mod solver;
 pub mod specimen;
+pub mod study;

@@ -5,6 +5,7 @@ pub mod ensemble;
 pub mod run;
 pub mod sn;
 pub mod study;
+pub mod study_monotonic;
 
 use clap::{Parser, Subcommand};
 

@@ -1,8 +1,9 @@
-//! `cemdem study cycle-jump <scene.toml> --out <dir>`: error against run time of cycle jumping.
+//! `cemdem study <knob> <scene.toml> --out <dir>`: error against run time of a fidelity knob.
 //!
-//! Runs the cyclic test with every cycle explicit (ΔN = 1, the reference) and with each
-//! jump tolerance (damage increment per jump), on the same packing, and writes
-//! `error_vs_runtime.csv` and `error_vs_runtime.svg`.
+//! `cycle-jump` runs the cyclic test with every cycle explicit (ΔN = 1, the reference) and
+//! with each jump tolerance (damage increment per jump), on the same packing. The monotonic
+//! knobs (`time-step`, `loading-rate`, `damping`, `resolution`) are in [`crate::study`]. Each
+//! writes `error_vs_runtime.csv` and `error_vs_runtime.svg`.
 
 use std::path::PathBuf;
 
@@ -15,12 +16,21 @@ use crate::io::scene::TestSection;
 use crate::lab::CycleRecord;
 use crate::report::plot_err;
 use crate::run::run_cyclic_scene;
+use crate::study::MonotonicKnob;
 
 /// Fidelity knobs that can be studied.
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Knob {
-    /// Damage increment per cycle jump.
+    /// Damage increment per cycle jump (cyclic scenes).
     CycleJump,
+    /// Time-step safety factor (monotonic scenes).
+    TimeStep,
+    /// Roller speed, as a multiple of the scene's (monotonic scenes).
+    LoadingRate,
+    /// Local damping coefficient (monotonic scenes).
+    Damping,
+    /// Smallest disc (filler) diameter in mm, by ensembles (monotonic scenes).
+    Resolution,
 }
 
 /// Arguments of `cemdem study`.
@@ -36,6 +46,15 @@ pub struct StudyArgs {
     /// Jump tolerances to compare with the ΔN = 1 reference.
     #[arg(long, value_delimiter = ',', default_value = "0.1,0.05,0.02,0.01")]
     pub tolerances: Vec<f64>,
+    /// Settings of a monotonic knob (default: the knob's own list).
+    #[arg(long, value_delimiter = ',')]
+    pub settings: Vec<f64>,
+    /// Reference setting of a monotonic knob (default: the knob's finest).
+    #[arg(long)]
+    pub reference: Option<f64>,
+    /// Members per level of the resolution study.
+    #[arg(long, default_value_t = 4)]
+    pub samples: usize,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -77,7 +96,18 @@ fn ratio_at(reference: &[CycleRecord], e0: f64, n: f64) -> f64 {
 
 /// Executes `cemdem study`.
 pub fn execute(a: &StudyArgs) -> Result<(), Error> {
-    let Knob::CycleJump = a.knob;
+    let knob = match a.knob {
+        Knob::CycleJump => return cycle_jump(a),
+        Knob::TimeStep => MonotonicKnob::TimeStep,
+        Knob::LoadingRate => MonotonicKnob::LoadingRate,
+        Knob::Damping => MonotonicKnob::Damping,
+        Knob::Resolution => MonotonicKnob::Resolution,
+    };
+    super::study_monotonic::execute(a, knob)
+}
+
+/// The cycle-jump study.
+fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
     let scene = super::load_cyclic(&a.scene, "the cycle-jump study")?;
     let dir = OutputDir::create(&a.out)?;
     let run_with = |tol: f64| {
