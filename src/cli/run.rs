@@ -26,6 +26,9 @@ pub struct RunArgs {
     /// Worker threads (overrides numerics.threads; 0 = all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Fidelity preset (overrides the scene's `[fidelity] preset` and the settings it fixes).
+    #[arg(long, value_enum)]
+    pub fidelity: Option<crate::io::fidelity::Preset>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -36,6 +39,9 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
     let mut scene = Scene::load(&a.scene)?;
     if let Some(seed) = a.seed {
         scene = scene.with_seed(seed);
+    }
+    if let Some(p) = a.fidelity {
+        scene = scene.with_preset(p);
     }
     let threads = a.threads.unwrap_or(scene.file.numerics.threads);
     let bar = if a.quiet {

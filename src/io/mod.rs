@@ -1,4 +1,5 @@
 //! Everything that reads or writes files: scenes, gradings (in `specimen::grading`), outputs.
 
+pub mod fidelity;
 pub mod output;
 pub mod scene;

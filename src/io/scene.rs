@@ -315,6 +315,9 @@ pub struct SceneFile {
     /// Outputs.
     #[serde(default)]
     pub outputs: OutputsSection,
+    /// Fidelity preset, applied after validation (see [`super::fidelity`]).
+    #[serde(default)]
+    pub fidelity: super::fidelity::FidelitySection,
 }
 
 /// A validated scene with the grading loaded.
@@ -362,6 +365,10 @@ impl Scene {
             }
         })?;
         validate(&file, text, &name)?;
+        let mut file = file;
+        if let Some(p) = file.fidelity.preset {
+            p.apply(&mut file);
+        }
         let base = path.parent().unwrap_or(Path::new("."));
         let gpath = base.join(&file.specimen.grading_file);
         let grading = Grading::read(&gpath).map_err(|mut e| {
@@ -377,6 +384,21 @@ impl Scene {
             path: path.to_path_buf(),
             grading,
         })
+    }
+
+    /// Applies a fidelity preset (over the scene's settings, and over its own preset).
+    pub fn with_preset(mut self, p: super::fidelity::Preset) -> Self {
+        // Undo the roller-speed multiplier of a preset the file already applied.
+        if let Some(old) = self.file.fidelity.preset {
+            let k = 1.0 / old.settings().roller_speed_multiplier;
+            match &mut self.file.test {
+                TestSection::Monotonic(t) => t.roller_speed_mm_s *= k,
+                TestSection::Cyclic(t) => t.ultimate_roller_speed_mm_s *= k,
+            }
+        }
+        self.file.fidelity.preset = Some(p);
+        p.apply(&mut self.file);
+        self
     }
 
     /// Overrides the packing seed.
