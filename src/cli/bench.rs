@@ -18,7 +18,7 @@ use crate::io::scene::Scene;
 use crate::lab::four_point::install_rollers;
 use crate::lab::{self, Rig};
 use crate::solver::grid::pairs_within;
-use crate::solver::{DamagePlastic, Numerics, Particles, Solver};
+use crate::solver::{DamagePlastic, Particles, Solver};
 use crate::specimen::packing::spatial_order;
 
 /// Arguments of `cemdem bench`.
@@ -286,13 +286,7 @@ fn peer_beam(scene: &Scene, path: &Path, factor: f64) -> Result<Solver<DamagePla
     let f = &scene.file;
     let thickness = f.specimen.thickness_mm * 1e-3;
     let particles = Particles::from_discs(&x, &y, &r, 2500.0, thickness);
-    let numerics = Numerics {
-        damping: f.numerics.damping,
-        dt: 0.0,
-        thickness,
-        bond_width_ratio: f.material.bond_width_ratio,
-        bond_bending: f.material.bond_bending,
-    };
+    let numerics = lab::scene_numerics(scene);
     let law = DamagePlastic {
         params: scene.cohesive_params(),
     };

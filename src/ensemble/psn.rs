@@ -124,19 +124,7 @@ pub struct Fit2 {
 /// Maximum-likelihood log-normal fit of lives (log10 N ~ Normal(μ, σ)), runouts censored.
 /// Needs at least two failures.
 pub fn fit_lognormal(lives: &[Life]) -> Option<Fit2> {
-    let y: Vec<(f64, bool)> = lives
-        .iter()
-        .filter(|l| l.cycles > 0.0)
-        .map(|l| (l.cycles.log10(), l.runout))
-        .collect();
-    let fails: Vec<f64> = y.iter().filter(|p| !p.1).map(|p| p.0).collect();
-    if fails.len() < 2 {
-        return None;
-    }
-    let m = fails.iter().sum::<f64>() / fails.len() as f64;
-    let sd = (fails.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (fails.len() - 1) as f64)
-        .sqrt()
-        .max(1e-3);
+    let (y, m, sd) = transformed(lives, f64::log10)?;
     let nll = move |p: &[f64]| {
         let (mu, s) = (p[0], p[1].exp());
         -y.iter()
@@ -166,20 +154,8 @@ pub fn fit_lognormal(lives: &[Life]) -> Option<Fit2> {
 /// Maximum-likelihood two-parameter Weibull fit of lives N, runouts censored:
 /// S(N) = exp(−(N/λ)^k). Needs at least two failures.
 pub fn fit_weibull(lives: &[Life]) -> Option<Fit2> {
-    let d: Vec<(f64, bool)> = lives
-        .iter()
-        .filter(|l| l.cycles > 0.0)
-        .map(|l| (l.cycles.ln(), l.runout))
-        .collect();
-    let fails: Vec<f64> = d.iter().filter(|p| !p.1).map(|p| p.0).collect();
-    if fails.len() < 2 {
-        return None;
-    }
+    let (d, m, sd) = transformed(lives, f64::ln)?;
     // Start from the Gumbel moments of ln N: sd = π / (k √6), mean = ln λ − γ / k.
-    let m = fails.iter().sum::<f64>() / fails.len() as f64;
-    let sd = (fails.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (fails.len() - 1) as f64)
-        .sqrt()
-        .max(1e-3);
     let k0 = std::f64::consts::PI / (sd * 6f64.sqrt());
     let l0 = m + 0.5772 / k0;
     let nll = move |p: &[f64]| {
@@ -203,6 +179,25 @@ pub fn fit_weibull(lives: &[Life]) -> Option<Fit2> {
         censored: lives.iter().filter(|l| l.runout).count(),
         log_likelihood: ll,
     })
+}
+
+/// The lives as (t(N), runout) with the mean and standard deviation (≥ 1e-3) of t over the
+/// failures, the starting point of a fit; `None` with fewer than two failures.
+fn transformed(lives: &[Life], t: fn(f64) -> f64) -> Option<(Vec<(f64, bool)>, f64, f64)> {
+    let d: Vec<(f64, bool)> = lives
+        .iter()
+        .filter(|l| l.cycles > 0.0)
+        .map(|l| (t(l.cycles), l.runout))
+        .collect();
+    let fails: Vec<f64> = d.iter().filter(|p| !p.1).map(|p| p.0).collect();
+    if fails.len() < 2 {
+        return None;
+    }
+    let m = fails.iter().sum::<f64>() / fails.len() as f64;
+    let sd = (fails.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (fails.len() - 1) as f64)
+        .sqrt()
+        .max(1e-3);
+    Some((d, m, sd))
 }
 
 /// Quantile of the standard normal distribution.

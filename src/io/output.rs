@@ -59,6 +59,9 @@ pub struct MonotonicSummary {
     pub threads: usize,
     /// Wall-clock time (s).
     pub wall_s: f64,
+    /// Energy balance at the end of the test, if `numerics.energy_balance` asked for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy_balance: Option<crate::solver::energy::EnergyBalance>,
 }
 
 /// Writes `curve.csv`: `step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain`.

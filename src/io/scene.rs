@@ -243,6 +243,9 @@ pub struct NumericsSection {
     /// Record the load–deflection curve every this many steps.
     #[serde(default = "default_record")]
     pub record_every: u64,
+    /// Track the energy balance and report it in `summary.json` (costs a little per step).
+    #[serde(default)]
+    pub energy_balance: bool,
 }
 
 fn default_dt_factor() -> f64 {
@@ -263,6 +266,7 @@ impl Default for NumericsSection {
             density_scale: 1.0,
             threads: 0,
             record_every: default_record(),
+            energy_balance: false,
         }
     }
 }

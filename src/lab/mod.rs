@@ -43,13 +43,7 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
         f.material.bulk_density_kg_m3 / (1.0 - specimen.stats.porosity) * f.numerics.density_scale;
     let pk = &specimen.packing;
     let particles = Particles::from_discs(&pk.x, &pk.y, &pk.r, density, thickness);
-    let numerics = Numerics {
-        damping: f.numerics.damping,
-        dt: 0.0,
-        thickness,
-        bond_width_ratio: f.material.bond_width_ratio,
-        bond_bending: f.material.bond_bending,
-    };
+    let numerics = scene_numerics(scene);
     let mut solver = Solver::new(law, particles, &specimen.bonds, numerics);
     let (span, loading_span, roller_radius) = f.test.rig_mm();
     let rig = Rig {
@@ -77,6 +71,18 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
         stats: specimen.stats,
         critical_time_step: critical,
     })
+}
+
+/// The solver settings a scene gives (the time step is set later, from the critical one).
+pub fn scene_numerics(scene: &Scene) -> Numerics {
+    let f = &scene.file;
+    Numerics {
+        damping: f.numerics.damping,
+        dt: 0.0,
+        thickness: f.specimen.thickness_mm * 1e-3,
+        bond_width_ratio: f.material.bond_width_ratio,
+        bond_bending: f.material.bond_bending,
+    }
 }
 
 /// The loading programme of a monotonic scene, in SI. For a cyclic scene, the monotonic test

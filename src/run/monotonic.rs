@@ -39,6 +39,9 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         critical_time_step,
     } = lab::prepare(scene, law)?;
     let program = lab::monotonic_program(scene);
+    if scene.file.numerics.energy_balance {
+        solver.energy = Some(Default::default());
+    }
     let result = run_monotonic(&mut solver, &rig, &gauges, &program, progress)?;
     let want_cracks = scene.file.outputs.cracks_svg;
     let crack_list = want_cracks.then(|| cracks(&solver));
@@ -70,6 +73,13 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         stop_reason: result.stop_reason,
         threads: rayon::current_num_threads(),
         wall_s: start.elapsed().as_secs_f64(),
+        energy_balance: solver.energy.map(|e| {
+            e.balance(
+                solver.particles.kinetic_energy(),
+                solver.strain_energy(),
+                solver.roller_energy(),
+            )
+        }),
     };
     Ok(MonotonicRun {
         summary,

@@ -10,6 +10,7 @@
 pub mod bonds;
 pub mod cohesive;
 pub mod contacts;
+pub mod energy;
 pub mod fatigue;
 pub mod grid;
 pub mod kinematics;
@@ -68,6 +69,8 @@ pub struct Solver<L: BondLaw> {
     pub numerics: Numerics,
     /// Steps taken.
     pub step_count: u64,
+    /// Energy sums, tracked only when `Some` (set it before stepping).
+    pub energy: Option<energy::EnergyLedger>,
     bond_pairs: Vec<(u32, u32)>,
     slabs: Slabs,
     fx: Vec<f64>,
@@ -75,6 +78,8 @@ pub struct Solver<L: BondLaw> {
     torque: Vec<f64>,
     /// External (roller) vertical force on each disc in the current step (N).
     ext_fy: Vec<f64>,
+    /// Per-chunk energy sums of the integration pass (used when `energy` is tracked).
+    chunk_sums: Vec<[f64; 2]>,
 }
 
 impl<L: BondLaw> Solver<L> {
@@ -138,6 +143,8 @@ impl<L: BondLaw> Solver<L> {
             particles,
             numerics,
             step_count: 0,
+            energy: None,
+            chunk_sums: Vec::new(),
             ext_fy: vec![0.0; n],
         }
     }
@@ -183,6 +190,14 @@ impl<L: BondLaw> Solver<L> {
             + self.bond_pairs.capacity() * size_of::<(u32, u32)>()
             + self.contacts.heap_bytes()
             + self.slabs.heap_bytes()
+    }
+
+    /// Elastic energy of the roller contacts (J), ½ k overlap² per disc under a strip.
+    pub fn roller_energy(&self) -> f64 {
+        self.rollers
+            .iter()
+            .map(|r| r.spring_energy(&self.particles))
+            .sum()
     }
 
     /// Number of bonds that are no longer intact.

@@ -83,6 +83,19 @@ impl Roller {
         self.reaction_y = ry;
     }
 
+    /// Elastic energy of this roller's contacts (J).
+    pub fn spring_energy(&self, p: &Particles) -> f64 {
+        let surface = self.surface();
+        self.candidates
+            .iter()
+            .map(|&k| {
+                let k = k as usize;
+                let overlap = (self.side * (surface - p.y[k]) + p.radius[k]).max(0.0);
+                0.5 * self.stiffness * overlap * overlap
+            })
+            .sum()
+    }
+
     /// Advances the prescribed motion by one step.
     pub fn advance(&mut self, dt: f64) {
         self.y += self.vy * dt;

@@ -99,13 +99,24 @@ impl<L: BondLaw> Solver<L> {
         }
 
         // 4. Leapfrog update with Cundall local damping; resets the accumulators.
-        integrate(
+        let sums = integrate(
             &mut self.particles,
             [&mut self.fx, &mut self.fy, &mut self.torque],
             &self.ext_fy,
             dt,
             self.numerics.damping,
+            self.energy.is_some(),
+            &mut self.chunk_sums,
         );
+        if let Some(e) = &mut self.energy {
+            e.pair_work += sums[0];
+            e.damping += sums[1];
+            e.roller_work += self
+                .rollers
+                .iter()
+                .map(|r| -r.reaction_y * r.vy * dt)
+                .sum::<f64>();
+        }
         for r in &mut self.rollers {
             r.advance(dt);
         }
@@ -225,8 +236,18 @@ fn sign(v: f64) -> f64 {
 }
 
 /// Leapfrog update (seed eqs 5–8) with local damping F_d = α |F| sign(v) per component; the
-/// force accumulators are read and zeroed for the next step.
-fn integrate(p: &mut Particles, acc: [&mut Vec<f64>; 3], ext_fy: &[f64], dt: f64, alpha: f64) {
+/// force accumulators are read and zeroed for the next step. With `track`, returns the work
+/// of the pair forces and moments over the step's displacement and the energy removed by
+/// damping (summed per chunk, then over chunks in order: deterministic); else zeros.
+fn integrate(
+    p: &mut Particles,
+    acc: [&mut Vec<f64>; 3],
+    ext_fy: &[f64],
+    dt: f64,
+    alpha: f64,
+    track: bool,
+    chunk_sums: &mut Vec<[f64; 2]>,
+) -> [f64; 2] {
     let Particles {
         x,
         y,
@@ -239,6 +260,8 @@ fn integrate(p: &mut Particles, acc: [&mut Vec<f64>; 3], ext_fy: &[f64], dt: f64
         ..
     } = p;
     let [fx, fy, tq] = acc;
+    // One slot per chunk, kept by the solver: no allocation inside the step.
+    chunk_sums.resize(x.len().div_ceil(CHUNK), [0.0; 2]);
     x.par_chunks_mut(CHUNK)
         .zip(y.par_chunks_mut(CHUNK))
         .zip(vx.par_chunks_mut(CHUNK))
@@ -248,29 +271,43 @@ fn integrate(p: &mut Particles, acc: [&mut Vec<f64>; 3], ext_fy: &[f64], dt: f64
         .zip(fx.par_chunks_mut(CHUNK))
         .zip(fy.par_chunks_mut(CHUNK))
         .zip(tq.par_chunks_mut(CHUNK))
+        .zip(chunk_sums.par_iter_mut())
         .enumerate()
-        .for_each(|(c, ((((((((x, y), vx), vy), w), th), fx), fy), tq))| {
-            let o = c * CHUNK;
-            let n = x.len();
-            let (im, ii, ey) = (
-                &inv_mass[o..o + n],
-                &inv_inertia[o..o + n],
-                &ext_fy[o..o + n],
-            );
-            for k in 0..n {
-                let (f1, f2, m) = (fx[k], fy[k] + ey[k], tq[k]);
-                fx[k] = 0.0;
-                fy[k] = 0.0;
-                tq[k] = 0.0;
-                let f1 = f1 - alpha * f1.abs() * sign(vx[k]);
-                let f2 = f2 - alpha * f2.abs() * sign(vy[k]);
-                let m = m - alpha * m.abs() * sign(w[k]);
-                vx[k] += f1 * im[k] * dt;
-                vy[k] += f2 * im[k] * dt;
-                w[k] += m * ii[k] * dt;
-                x[k] += vx[k] * dt;
-                y[k] += vy[k] * dt;
-                th[k] += w[k] * dt;
-            }
-        });
+        .for_each(
+            |(c, (((((((((x, y), vx), vy), w), th), fx), fy), tq), slot))| {
+                let o = c * CHUNK;
+                let n = x.len();
+                let (im, ii, ey) = (
+                    &inv_mass[o..o + n],
+                    &inv_inertia[o..o + n],
+                    &ext_fy[o..o + n],
+                );
+                let mut sums = [0.0f64; 2];
+                for k in 0..n {
+                    let (p1, p2, pm) = (fx[k], fy[k], tq[k]);
+                    let (f1, f2, m) = (p1, p2 + ey[k], pm);
+                    fx[k] = 0.0;
+                    fy[k] = 0.0;
+                    tq[k] = 0.0;
+                    let d1 = -alpha * f1.abs() * sign(vx[k]);
+                    let d2 = -alpha * f2.abs() * sign(vy[k]);
+                    let dm = -alpha * m.abs() * sign(w[k]);
+                    vx[k] += (f1 + d1) * im[k] * dt;
+                    vy[k] += (f2 + d2) * im[k] * dt;
+                    w[k] += (m + dm) * ii[k] * dt;
+                    let (sx, sy, st) = (vx[k] * dt, vy[k] * dt, w[k] * dt);
+                    x[k] += sx;
+                    y[k] += sy;
+                    th[k] += st;
+                    if track {
+                        sums[0] += p1 * sx + p2 * sy + pm * st;
+                        sums[1] -= d1 * sx + d2 * sy + dm * st;
+                    }
+                }
+                *slot = sums;
+            },
+        );
+    chunk_sums
+        .iter()
+        .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]])
 }

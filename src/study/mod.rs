@@ -109,7 +109,23 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
             run_monotonic_scene(&sc, &mut |_| {})
         })
         .collect();
-    let runs: Vec<crate::run::MonotonicRun> = runs.into_iter().collect::<Result<_>>()?;
+    // A member whose packing or run failed is left out (and reported), as in ensembles; a
+    // single run's failure is the study's.
+    let mut ok = Vec::new();
+    let mut first_err = None;
+    for r in runs {
+        match r {
+            Ok(r) => ok.push(r),
+            Err(e) => {
+                eprintln!("  warning: a member at {v} failed and is left out: {e}");
+                first_err.get_or_insert(e);
+            }
+        }
+    }
+    if ok.is_empty() {
+        return Err(first_err.unwrap_or_else(|| Error::Other("no runs".into())));
+    }
+    let runs = ok;
     let stat = |f: &dyn Fn(&crate::run::MonotonicRun) -> f64| -> (f64, f64) {
         let v: Vec<f64> = runs.iter().map(f).collect();
         let m = v.iter().sum::<f64>() / v.len() as f64;
