@@ -181,9 +181,12 @@ pub fn fit_weibull(lives: &[Life]) -> Option<Fit2> {
     })
 }
 
+/// (t(N), runout) of each life, and the mean and standard deviation of t over the failures.
+type Transformed = (Vec<(f64, bool)>, f64, f64);
+
 /// The lives as (t(N), runout) with the mean and standard deviation (≥ 1e-3) of t over the
 /// failures, the starting point of a fit; `None` with fewer than two failures.
-fn transformed(lives: &[Life], t: fn(f64) -> f64) -> Option<(Vec<(f64, bool)>, f64, f64)> {
+fn transformed(lives: &[Life], t: fn(f64) -> f64) -> Option<Transformed> {
     let d: Vec<(f64, bool)> = lives
         .iter()
         .filter(|l| l.cycles > 0.0)
