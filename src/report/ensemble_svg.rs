@@ -90,6 +90,8 @@ pub fn write_psn_svg(path: &Path, members: &[Member], s: &EnsembleSummary) -> Re
         .configure_mesh()
         .x_desc("cycles to failure N_f (log)")
         .y_desc("stress ratio P_max / P_ult (–)")
+        .x_labels(6)
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .label_style((FONT, 14))
         .draw()
         .map_err(plot_err)?;
