@@ -196,18 +196,27 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         rows.push(row);
     }
     let mut csv = String::from(
-        "jump_damage,wall_s,speedup,cycles_to_failure,explicit_cycles,rel_error_cycles_to_failure,rms_error_modulus_ratio\n",
+        "jump_damage,wall_s,speedup,cycles_to_failure,explicit_cycles,rel_error_cycles_to_failure,rms_error_modulus_ratio,pareto\n",
     );
-    for r in &rows {
+    // Pareto front of (wall time, worst error) over the jump settings (the reference is
+    // the yardstick, not a candidate).
+    let front = crate::study::pareto(
+        &rows[1..]
+            .iter()
+            .map(|r| (r.wall_s, r.err_nf.max(r.err_curve)))
+            .collect::<Vec<_>>(),
+    );
+    for (k, r) in rows.iter().enumerate() {
         csv.push_str(&format!(
-            "{},{:.3},{:.2},{},{},{:.5},{:.5}\n",
+            "{},{:.3},{:.2},{},{},{:.5},{:.5},{}\n",
             r.setting,
             r.wall_s,
             s_ref.wall_s / r.wall_s,
             r.n_f,
             r.explicit,
             r.err_nf,
-            r.err_curve
+            r.err_curve,
+            k > 0 && front[k - 1]
         ));
     }
     write_file(&dir.file("error_vs_runtime.csv"), csv.as_bytes())?;
