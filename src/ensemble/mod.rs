@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::io::output::write_file;
+use crate::io::output::write_file_atomic;
 use crate::io::scene::{Scene, TestSection};
 use crate::run::{run_cyclic_scene, run_monotonic_scene};
 
@@ -121,7 +121,7 @@ pub fn run_members(
             }
             let m = run_member(&spec.scene, key, k, member_seed(base, k), sr);
             let text = serde_json::to_string_pretty(&m).map_err(|e| Error::Other(e.to_string()))?;
-            write_file(&path, text.as_bytes())?;
+            write_file_atomic(&path, text.as_bytes())?;
             done(&m);
             Ok(m)
         })

@@ -92,6 +92,20 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     f.write_all(bytes).map_err(|e| Error::io(path, e))
 }
 
+/// Writes bytes to `<path>.tmp`, syncs it, then renames it over `path`: a reader (or a
+/// resumed run after a kill) sees either the old file or the complete new one.
+pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    {
+        let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        f.write_all(bytes).map_err(|e| Error::io(&tmp, e))?;
+        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
 /// An output directory written under a temporary name and moved into place on `commit`;
 /// dropped without commit, it removes itself, so a failed run leaves nothing behind.
 #[derive(Debug)]
