@@ -14,6 +14,7 @@ use crate::error::Error;
 use crate::io::output::{OutputDir, write_file};
 use crate::io::scene::TestSection;
 use crate::lab::CycleRecord;
+use crate::report::error_svg::error_chart;
 use crate::report::plot_err;
 use crate::run::run_cyclic_scene;
 use crate::study::MonotonicKnob;
@@ -240,26 +241,14 @@ fn plot(path: &std::path::Path, rows: &[Row], scene: &str) -> Result<(), Error> 
         * 2.0;
     let root = SVGBackend::new(path, (800, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("Cycle jumping: error against wall time — {scene}"),
-            ("sans-serif", 18),
-        )
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(
-            (wmin.max(1e-3)..wmax.max(1e-2)).log_scale(),
-            (floor..emax).log_scale(),
-        )
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time (s, log)")
-        .y_desc("error against ΔN = 1 (–, log)")
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = error_chart(
+        &root,
+        &format!("Cycle jumping: error against wall time — {scene}"),
+        (wmin, wmax),
+        (floor, emax),
+        "wall time (s, log)",
+        "error against ΔN = 1 (–, log)",
+    )?;
     let nf: Vec<(f64, f64)> = rows
         .iter()
         .map(|r| (r.wall_s, r.err_nf.max(floor)))

@@ -8,6 +8,7 @@ use super::study::StudyArgs;
 use crate::error::{Error, InputError};
 use crate::io::output::{OutputDir, write_file};
 use crate::io::scene::{Scene, TestSection};
+use crate::report::error_svg::error_chart;
 use crate::report::plot_err;
 use crate::study::{MonotonicKnob, Outcome, errors, outcome, pareto};
 
@@ -165,26 +166,14 @@ fn plot(
         * 2.0;
     let root = SVGBackend::new(path, (820, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: error against wall time", knob.setting_name()),
-            ("sans-serif", 18),
-        )
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(64)
-        .build_cartesian_2d(
-            (wmin.max(1e-3)..wmax.max(1e-2)).log_scale(),
-            (floor..emax).log_scale(),
-        )
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time per run (s, log)")
-        .y_desc("relative error against the reference (–, log)")
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(plot_err)?;
+    let mut chart = error_chart(
+        &root,
+        &format!("{}: error against wall time", knob.setting_name()),
+        (wmin, wmax),
+        (floor, emax),
+        "wall time per run (s, log)",
+        "relative error against the reference (–, log)",
+    )?;
     let series = [
         ("flexural strength", BLUE),
         ("flexural modulus", RED),

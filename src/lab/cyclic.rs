@@ -16,6 +16,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::four_point::{Gauges, Rig, load};
+use super::guard::energy_guard;
 use crate::error::{Error, Result, SimFailure};
 use crate::solver::{DamagePlasticFatigue, Solver};
 
@@ -296,17 +297,10 @@ fn check_health(s: &Solver<DamagePlasticFatigue>, work: f64) -> Result<()> {
             format!("non-finite disc positions at step {}", s.step_count),
         ));
     }
-    let ke = s.particles.kinetic_energy();
-    if ke > 2.0 * work + 1e-12 {
-        return Err(Error::sim(
-            SimFailure::EnergyBlowUp,
-            format!(
-                "kinetic energy {ke:.3e} J exceeds twice the work input {work:.3e} J at step {} \
-                 of the cyclic test: the load period is too short for this beam, or the time \
-                 step is unstable (lower numerics.time_step_factor)",
-                s.step_count
-            ),
-        ));
-    }
-    Ok(())
+    energy_guard(
+        s.particles.kinetic_energy(),
+        work,
+        s.step_count,
+        "the load period is too short for this beam",
+    )
 }

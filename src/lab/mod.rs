@@ -3,6 +3,7 @@
 pub mod cracks;
 pub mod cyclic;
 pub mod four_point;
+pub mod guard;
 pub mod monotonic;
 pub mod reduction;
 

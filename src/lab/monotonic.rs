@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::four_point::{Gauges, Rig, load};
+use super::guard::energy_guard;
 use super::reduction::chord_stiffness;
 use crate::error::{Error, Result, SimFailure};
 use crate::solver::{BondLaw, Solver};
@@ -116,18 +117,13 @@ pub fn run_monotonic<L: BondLaw>(
             ));
         }
         let ke = s.particles.kinetic_energy();
-        if ke > 2.0 * work + 1e-12 {
-            return Err(Error::sim(
-                SimFailure::EnergyBlowUp,
-                format!(
-                    "kinetic energy {ke:.3e} J exceeds twice the work input {work:.3e} J at \
-                     step {}: either the loading is too fast for this stiffness and strength \
-                     (lower the roller speed; the impact stress grows as sqrt(E0) × speed) or \
-                     the time step is unstable (lower numerics.time_step_factor)",
-                    s.step_count
-                ),
-            ));
-        }
+        energy_guard(
+            ke,
+            work,
+            s.step_count,
+            "the loading is too fast for this stiffness and strength (lower the roller speed; \
+             the impact stress grows as sqrt(E0) × speed)",
+        )?;
         curve.push(CurvePoint {
             step: s.step_count,
             deflection: d,

@@ -5,6 +5,7 @@ pub mod cracks_svg;
 pub mod curve_svg;
 pub mod degradation_svg;
 pub mod ensemble_svg;
+pub mod error_svg;
 pub mod sn_svg;
 
 pub use cracks_svg::write_cracks_svg;
