@@ -14,6 +14,7 @@
 // Structure-of-arrays kernels index several arrays by the same disc or bond id.
 #![allow(clippy::needless_range_loop)]
 
+pub mod calibrate;
 pub mod cli;
 pub mod ensemble;
 pub mod error;

@@ -1,6 +1,6 @@
 //! The `cemdem` command line.
 
-use cemdem::cli::{Cli, Command, bench, ensemble, run, sn, study};
+use cemdem::cli::{Cli, Command, bench, calibrate, ensemble, run, sn, study, twin};
 use clap::Parser;
 
 fn main() {
@@ -11,6 +11,8 @@ fn main() {
         Command::Sn(a) => sn::execute(a),
         Command::Study(a) => study::execute(a),
         Command::Ensemble(a) => ensemble::execute(a),
+        Command::Calibrate(a) => calibrate::execute(a),
+        Command::Twin(a) => twin::execute(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

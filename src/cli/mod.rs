@@ -1,11 +1,13 @@
 //! Command-line interface: one file per subcommand.
 
 pub mod bench;
+pub mod calibrate;
 pub mod ensemble;
 pub mod run;
 pub mod sn;
 pub mod study;
 pub mod study_monotonic;
+pub mod twin;
 
 use clap::{Parser, Subcommand};
 
@@ -29,6 +31,10 @@ pub enum Command {
     Sn(sn::SnArgs),
     /// Error against run time of a fidelity setting.
     Study(study::StudyArgs),
+    /// Fit contact and Paris-law parameters to lab data (a campaign file).
+    Calibrate(calibrate::CalibrateArgs),
+    /// Generate twin lab data (labelled as generated) at stated parameters.
+    Twin(twin::TwinArgs),
     /// Run many independently packed specimens and the statistics of their scatter.
     Ensemble(ensemble::EnsembleArgs),
 }

@@ -93,22 +93,8 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
     let (p_ult, source, chord) = match t.ultimate_load_n {
         Some(p) => (p, "given", None),
         None => {
-            let Prepared {
-                mut solver,
-                rig,
-                gauges,
-                ..
-            } = lab::prepare(scene, DamagePlastic { params })?;
-            let r = run_monotonic(
-                &mut solver,
-                &rig,
-                &gauges,
-                &lab::monotonic_program(scene),
-                &mut |_| {},
-            )?;
-            let k = r.flexural_modulus * 108.0 * rig.width * rig.depth.powi(3)
-                / (23.0 * rig.span.powi(3));
-            (r.peak_load, "measured_same_packing", Some(k))
+            let (p, k) = ultimate_load(scene)?;
+            (p, "measured_same_packing", Some(k))
         }
     };
     let fatigue = FatigueParams {
@@ -178,6 +164,28 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         rig,
         picture: pic,
     })
+}
+
+/// P_ult of a cyclic scene's packing: the peak of a monotonic test on the same packing (a
+/// virtual twin), with its load/deflection chord stiffness (N/m). A calibration of fatigue
+/// parameters calls this once per packing and passes the value as `ultimate_load_n`.
+pub fn ultimate_load(scene: &Scene) -> Result<(f64, f64)> {
+    let params = scene.cohesive_params();
+    let Prepared {
+        mut solver,
+        rig,
+        gauges,
+        ..
+    } = lab::prepare(scene, DamagePlastic { params })?;
+    let r = run_monotonic(
+        &mut solver,
+        &rig,
+        &gauges,
+        &lab::monotonic_program(scene),
+        &mut |_| {},
+    )?;
+    let k = r.flexural_modulus * 108.0 * rig.width * rig.depth.powi(3) / (23.0 * rig.span.powi(3));
+    Ok((r.peak_load, k))
 }
 
 /// Writes `summary.json`, `degradation.csv`, `report.svg` and `cracks.svg` (all or nothing).

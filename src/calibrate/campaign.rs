@@ -1,0 +1,321 @@
+//! Campaign files (`calibrations/<name>.toml`): the scenes, the free parameters with their
+//! bounds and scale, the lab data with weights, the fidelity preset, the DEM-run budget and
+//! the seed. Paths are relative to the campaign file.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::params::Parameter;
+use crate::error::InputError;
+use crate::io::fidelity::Preset;
+use crate::io::lab_data::{
+    DegradationCurve, FlexuralCurve, SnPoint, read_degradation, read_flexural_curve, read_sn,
+};
+use crate::io::scene::{Scene, TestSection};
+
+/// Stage 1: contact parameters from monotonic flexural curves.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonotonicStage {
+    /// Monotonic scene whose material is the starting point.
+    pub scene: PathBuf,
+    /// Flexural curve files, one per beam (`flexural_strain,flexural_stress_mpa`).
+    pub curves: Vec<PathBuf>,
+    /// Free parameters.
+    pub parameters: Vec<Parameter>,
+    /// Packings per parameter point (the same calibration seeds at every point).
+    #[serde(default = "three")]
+    pub specimens: usize,
+    /// Points of the initial maximin Latin hypercube (default 10 per free parameter).
+    pub initial_points: Option<usize>,
+    /// Points added by expected improvement after the initial design.
+    #[serde(default = "default_infill")]
+    pub infill_points: usize,
+    /// Fresh packings (seeds never used before) that confirm the final parameters.
+    #[serde(default = "three")]
+    pub confirm_specimens: usize,
+}
+
+/// A modulus-degradation data file and the stress ratio it was tested at.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DegradationFile {
+    /// `cycle,flexural_modulus_mpa` or `cycle,modulus_ratio`.
+    pub file: PathBuf,
+    /// Peak stress / flexural strength of that test.
+    pub stress_ratio: f64,
+}
+
+/// Stage 2: Paris-law parameters from degradation curves and S–N points, stage-1
+/// parameters fixed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FatigueStage {
+    /// Cyclic scene (its material is replaced by the stage-1 result).
+    pub scene: PathBuf,
+    /// S–N file (`stress_ratio,cycles_to_failure,runout`).
+    pub sn: Option<PathBuf>,
+    /// Degradation curves.
+    #[serde(default)]
+    pub degradation: Vec<DegradationFile>,
+    /// Weight of the S–N misfit (per decade of life, RMS).
+    #[serde(default = "one")]
+    pub sn_weight: f64,
+    /// Weight of the degradation misfit (per unit of modulus ratio, RMS).
+    #[serde(default = "five")]
+    pub degradation_weight: f64,
+    /// Free parameters.
+    pub parameters: Vec<Parameter>,
+    /// Fidelity preset of this stage's runs (default: the campaign's).
+    pub fidelity: Option<Preset>,
+    /// Packings per stress ratio at each parameter point.
+    #[serde(default = "one_usize")]
+    pub specimens: usize,
+    /// Points of the initial design (default 10 per free parameter).
+    pub initial_points: Option<usize>,
+    /// Points added by expected improvement.
+    #[serde(default = "default_infill")]
+    pub infill_points: usize,
+    /// Fresh packings per stress ratio that confirm the result.
+    #[serde(default = "one_usize")]
+    pub confirm_specimens: usize,
+}
+
+/// A campaign file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignFile {
+    /// Name used in reports.
+    pub name: String,
+    /// Seed of the calibration packings and the samplers (not the seed of any data).
+    pub seed: u64,
+    /// Fidelity preset for every DEM run (default: the scenes' own settings).
+    pub fidelity: Option<Preset>,
+    /// Stage 1.
+    pub monotonic: MonotonicStage,
+    /// Stage 2 (optional).
+    pub fatigue: Option<FatigueStage>,
+}
+
+fn three() -> usize {
+    3
+}
+fn one_usize() -> usize {
+    1
+}
+fn one() -> f64 {
+    1.0
+}
+fn five() -> f64 {
+    5.0
+}
+fn default_infill() -> usize {
+    10
+}
+
+/// Loaded data of stage 2.
+#[derive(Debug, Clone)]
+pub struct FatigueData {
+    /// The stage settings.
+    pub stage: FatigueStage,
+    /// The cyclic scene.
+    pub scene: Scene,
+    /// S–N points.
+    pub sn: Vec<SnPoint>,
+    /// Degradation curves with their stress ratios.
+    pub degradation: Vec<(f64, DegradationCurve)>,
+}
+
+/// A validated campaign with its scenes and data loaded.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    /// The file as written.
+    pub file: CampaignFile,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// Stage-1 scene.
+    pub monotonic_scene: Scene,
+    /// Stage-1 curves.
+    pub curves: Vec<FlexuralCurve>,
+    /// Stage 2, if asked for.
+    pub fatigue: Option<FatigueData>,
+}
+
+fn bad(file: &str, text: &str, key: &str, value: String, allowed: String) -> InputError {
+    InputError {
+        file: file.into(),
+        line: text
+            .lines()
+            .position(|l| {
+                l.trim_start()
+                    .starts_with(key.rsplit('.').next().unwrap_or(key))
+            })
+            .map(|k| k + 1),
+        field: key.into(),
+        value,
+        allowed,
+    }
+}
+
+impl Campaign {
+    /// Reads and validates a campaign file and everything it names.
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| InputError {
+            file: name.clone(),
+            line: None,
+            field: "campaign".into(),
+            value: format!("unreadable ({e})"),
+            allowed: "a readable TOML campaign file".into(),
+        })?;
+        let file: CampaignFile = toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            InputError {
+                file: name.clone(),
+                line,
+                field: e
+                    .span()
+                    .map(|s| text[s].trim().to_string())
+                    .filter(|s| !s.is_empty())
+                    .unwrap_or_else(|| "campaign".into()),
+                value: "as written".into(),
+                allowed: e.message().trim().to_string(),
+            }
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let m = &file.monotonic;
+        check_stage(&name, &text, "monotonic", &m.parameters, false)?;
+        if m.specimens == 0 || m.specimens > 64 {
+            return Err(bad(
+                &name,
+                &text,
+                "monotonic.specimens",
+                m.specimens.to_string(),
+                "1–64".into(),
+            ));
+        }
+        if m.curves.is_empty() {
+            return Err(bad(
+                &name,
+                &text,
+                "monotonic.curves",
+                "[]".into(),
+                "at least one curve file".into(),
+            ));
+        }
+        let mut monotonic_scene = Scene::load(&base.join(&m.scene))?;
+        if !matches!(monotonic_scene.file.test, TestSection::Monotonic(_)) {
+            return Err(bad(
+                &name,
+                &text,
+                "monotonic.scene",
+                m.scene.display().to_string(),
+                "a scene with test.kind = \"monotonic\"".into(),
+            ));
+        }
+        if let Some(p) = file.fidelity {
+            monotonic_scene = monotonic_scene.with_preset(p);
+        }
+        let curves = m
+            .curves
+            .iter()
+            .map(|c| read_flexural_curve(&base.join(c)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let fatigue = match &file.fatigue {
+            None => None,
+            Some(f) => {
+                check_stage(&name, &text, "fatigue", &f.parameters, true)?;
+                let mut scene = Scene::load(&base.join(&f.scene))?;
+                if !matches!(scene.file.test, TestSection::Cyclic(_))
+                    || scene.file.fatigue.is_none()
+                {
+                    return Err(bad(
+                        &name,
+                        &text,
+                        "fatigue.scene",
+                        f.scene.display().to_string(),
+                        "a cyclic scene with a [fatigue] section".into(),
+                    ));
+                }
+                if let Some(p) = f.fidelity.or(file.fidelity) {
+                    scene = scene.with_preset(p);
+                }
+                let sn = match &f.sn {
+                    Some(p) => read_sn(&base.join(p))?,
+                    None => vec![],
+                };
+                let degradation = f
+                    .degradation
+                    .iter()
+                    .map(|d| {
+                        if !(0.0 < d.stress_ratio && d.stress_ratio <= 1.0) {
+                            return Err(bad(
+                                &name,
+                                &text,
+                                "fatigue.degradation.stress_ratio",
+                                d.stress_ratio.to_string(),
+                                "a stress ratio in (0, 1]".into(),
+                            ));
+                        }
+                        Ok((d.stress_ratio, read_degradation(&base.join(&d.file))?))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                if sn.is_empty() && degradation.is_empty() {
+                    return Err(bad(
+                        &name,
+                        &text,
+                        "fatigue.sn",
+                        "none".into(),
+                        "an S–N file or at least one degradation curve".into(),
+                    ));
+                }
+                Some(FatigueData {
+                    stage: f.clone(),
+                    scene,
+                    sn,
+                    degradation,
+                })
+            }
+        };
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            monotonic_scene,
+            curves,
+            fatigue,
+        })
+    }
+}
+
+fn check_stage(
+    file: &str,
+    text: &str,
+    stage: &str,
+    params: &[Parameter],
+    fatigue: bool,
+) -> Result<(), InputError> {
+    if params.is_empty() || params.len() > 8 {
+        return Err(bad(
+            file,
+            text,
+            &format!("{stage}.parameters"),
+            params.len().to_string(),
+            "1–8 free parameters".into(),
+        ));
+    }
+    for p in params {
+        p.check(fatigue).map_err(|why| {
+            bad(
+                file,
+                text,
+                &format!("{stage}.parameters.{}", p.name),
+                format!("{}–{}", p.lower, p.upper),
+                why,
+            )
+        })?;
+    }
+    Ok(())
+}

@@ -1,0 +1,169 @@
+//! The run database of a campaign: `evaluations.jsonl` in the output folder, one JSON line
+//! per parameter point evaluated with the DEM (parameters, seeds, fidelity, outputs, wall
+//! time, status), appended and synced as each point finishes.
+//!
+//! Every point has a key: a hash of the stage, the unit coordinates (exact bits), the
+//! packing seeds and the fidelity. The calibration is deterministic given its results, so a
+//! rerun (or `--resume` after a kill) asks for the same points in the same order and finds
+//! them here: nothing finished is lost or recomputed. A torn last line (a kill during the
+//! write) is ignored and that point is run again.
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Why a point was evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Purpose {
+    /// Initial space-filling design.
+    Design,
+    /// Expected-improvement infill.
+    Infill,
+    /// The surrogate's optimum on the calibration packings.
+    Optimum,
+    /// The optimum on fresh packings.
+    Confirm,
+    /// A step of Nelder–Mead run directly on the DEM (benchmark baseline).
+    Direct,
+}
+
+/// One evaluated parameter point.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Database key (see the module docs).
+    pub key: String,
+    /// `monotonic` or `fatigue`.
+    pub stage: String,
+    /// Why it was run.
+    pub purpose: Purpose,
+    /// Unit-cube coordinates.
+    pub unit: Vec<f64>,
+    /// Physical parameter values by name (scene-file units).
+    pub params: Vec<(String, f64)>,
+    /// Packing seeds.
+    pub seeds: Vec<u64>,
+    /// Fidelity preset (or `scene` for the scene's own settings).
+    pub fidelity: String,
+    /// Misfit (`None` if every DEM run of the point failed).
+    pub misfit: Option<f64>,
+    /// DEM runs made for this point.
+    pub dem_runs: usize,
+    /// DEM runs that failed (instability, NaN, no quasi-static response, …), with why.
+    pub failures: Vec<String>,
+    /// Response features (e.g. `flexural_strength_mpa` mean over the packings).
+    pub features: Vec<(String, f64)>,
+    /// The model's mean curve on the misfit grid, or its lives: what the report draws.
+    pub curve: Vec<(f64, f64)>,
+    /// Fatigue stage: every cyclic run's life and degradation record.
+    #[serde(default)]
+    pub lives: Vec<super::misfit::ModelLife>,
+    /// Wall time of the point (s).
+    pub wall_s: f64,
+}
+
+/// FNV-1a over a description of the point.
+pub fn key(stage: &str, unit: &[f64], seeds: &[u64], fidelity: &str, context: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |b: &[u8]| {
+        for &x in b {
+            h ^= u64::from(x);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(stage.as_bytes());
+    for u in unit {
+        eat(&u.to_bits().to_le_bytes());
+    }
+    for s in seeds {
+        eat(&s.to_le_bytes());
+    }
+    eat(fidelity.as_bytes());
+    eat(context.as_bytes());
+    format!("{h:016x}")
+}
+
+/// The database: records on disk and an index by key.
+pub struct Database {
+    path: PathBuf,
+    by_key: HashMap<String, Evaluation>,
+    file: Mutex<std::fs::File>,
+    /// DEM runs reused from disk in this run.
+    pub reused: std::sync::atomic::AtomicUsize,
+}
+
+impl Database {
+    /// Opens (or creates) `dir/evaluations.jsonl`. With `fresh`, an existing file is moved
+    /// aside to `evaluations.jsonl.old` first.
+    pub fn open(dir: &Path, fresh: bool) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let path = dir.join("evaluations.jsonl");
+        if fresh && path.exists() {
+            let old = dir.join("evaluations.jsonl.old");
+            std::fs::rename(&path, &old).map_err(|e| Error::io(&path, e))?;
+        }
+        let mut by_key = HashMap::new();
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            for line in text.lines() {
+                // A torn last line from a kill does not parse and is dropped.
+                if let Ok(e) = serde_json::from_str::<Evaluation>(line) {
+                    by_key.insert(e.key.clone(), e);
+                }
+            }
+        }
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        // End a torn last line so the next record starts on its own line.
+        if std::fs::read(&path).is_ok_and(|b| b.last().is_some_and(|&c| c != b'\n')) {
+            file.write_all(b"\n").map_err(|e| Error::io(&path, e))?;
+        }
+        Ok(Self {
+            path,
+            by_key,
+            file: Mutex::new(file),
+            reused: Default::default(),
+        })
+    }
+
+    /// Records loaded from disk.
+    pub fn len(&self) -> usize {
+        self.by_key.len()
+    }
+
+    /// True if nothing was on disk.
+    pub fn is_empty(&self) -> bool {
+        self.by_key.is_empty()
+    }
+
+    /// A stored evaluation.
+    pub fn get(&self, key: &str) -> Option<Evaluation> {
+        let e = self.by_key.get(key).cloned();
+        if e.is_some() {
+            let runs = e.as_ref().map_or(0, |e| e.dem_runs);
+            self.reused
+                .fetch_add(runs, std::sync::atomic::Ordering::Relaxed);
+        }
+        e
+    }
+
+    /// Appends an evaluation and syncs the file.
+    pub fn append(&self, e: &Evaluation) -> Result<()> {
+        let mut line = serde_json::to_string(e).map_err(|e| Error::Other(e.to_string()))?;
+        line.push('\n');
+        let mut f = self
+            .file
+            .lock()
+            .map_err(|_| Error::Other("run database lock poisoned".into()))?;
+        f.write_all(line.as_bytes())
+            .and_then(|_| f.sync_data())
+            .map_err(|e| Error::io(&self.path, e))
+    }
+}

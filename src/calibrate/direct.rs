@@ -1,0 +1,116 @@
+//! The benchmark baseline: argmin's Nelder–Mead run directly on the DEM misfit of stage 1,
+//! with the same data, packings, fidelity and budget of parameter points as the surrogate
+//! search.
+
+use std::sync::Mutex;
+
+use serde::Serialize;
+
+use super::campaign::Campaign;
+use super::database::{Database, Purpose};
+use super::evaluate::{StageContext, StageData};
+use super::misfit::MonotonicTarget;
+use super::nm::minimise;
+use super::{calibration_seeds, fidelity_label};
+use crate::error::Result;
+
+/// Running record of the search: misfits, DEM runs, runs to target, best misfit, best
+/// parameters.
+type Progress = (
+    Vec<Option<f64>>,
+    usize,
+    Option<usize>,
+    f64,
+    Vec<(String, f64)>,
+);
+
+/// What the direct search reached.
+#[derive(Debug, Clone, Serialize)]
+pub struct DirectOutcome {
+    /// Parameter points evaluated (the budget).
+    pub points: usize,
+    /// DEM runs made.
+    pub dem_runs: usize,
+    /// DEM runs until the misfit first reached the target (None: not within the budget).
+    pub dem_runs_to_target: Option<usize>,
+    /// The target misfit.
+    pub target_misfit: f64,
+    /// Best misfit found.
+    pub best_misfit: f64,
+    /// Misfit of every evaluated point, in order.
+    pub misfits: Vec<Option<f64>>,
+    /// Best parameter values (scene-file units).
+    pub best_params: Vec<(String, f64)>,
+}
+
+/// Runs Nelder–Mead from the centre of the bounds (initial simplex edge 0.25 of each range)
+/// until `budget` points have been evaluated.
+pub fn direct_nelder_mead(
+    c: &Campaign,
+    db: &Database,
+    budget: usize,
+    target: f64,
+) -> Result<DirectOutcome> {
+    let m = &c.file.monotonic;
+    let tgt = MonotonicTarget::new(&c.curves);
+    let seeds = calibration_seeds(c.file.seed, 1, m.specimens);
+    let ctx = StageContext {
+        stage: "monotonic",
+        scene: &c.monotonic_scene,
+        params: &m.parameters,
+        fidelity: fidelity_label(c),
+        db,
+        data: StageData::Monotonic(&tgt),
+    };
+    let log: Mutex<Progress> = Mutex::new((vec![], 0, None, f64::INFINITY, vec![]));
+    let failure: Mutex<Option<crate::error::Error>> = Mutex::new(None);
+    let f = |u: &[f64]| -> f64 {
+        let inside: Vec<f64> = u.iter().map(|v| v.clamp(0.0, 1.0)).collect();
+        let penalty: f64 = u.iter().map(|v| (-v).max(0.0) + (v - 1.0).max(0.0)).sum();
+        let Ok(mut l) = log.lock() else {
+            return f64::MAX;
+        };
+        if l.0.len() >= budget {
+            return f64::MAX;
+        }
+        match ctx.evaluate(&[inside], &seeds, Purpose::Direct) {
+            Ok(mut v) => {
+                let e = v.remove(0);
+                l.1 += e.dem_runs;
+                if let Some(mis) = e.misfit {
+                    if mis <= target && l.2.is_none() {
+                        l.2 = Some(l.1);
+                    }
+                    if mis < l.3 {
+                        l.3 = mis;
+                        l.4 = e.params.clone();
+                    }
+                }
+                l.0.push(e.misfit);
+                e.misfit.map_or(1e3, |m| m + penalty)
+            }
+            Err(e) => {
+                if let Ok(mut s) = failure.lock() {
+                    *s = Some(e);
+                }
+                l.0.push(None);
+                f64::MAX
+            }
+        }
+    };
+    let x0 = vec![0.5; m.parameters.len()];
+    minimise(&f, &x0, 0.25, 10 * budget as u64, 1e-12);
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let (misfits, dem_runs, to_target, best, best_params) = log.into_inner().unwrap_or_default();
+    Ok(DirectOutcome {
+        points: misfits.len(),
+        dem_runs,
+        dem_runs_to_target: to_target,
+        target_misfit: target,
+        best_misfit: best,
+        misfits,
+        best_params,
+    })
+}

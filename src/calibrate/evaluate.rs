@@ -1,0 +1,263 @@
+//! True DEM evaluations of a parameter point: the packings run in parallel (rayon), the
+//! misfit against the lab data, and the record for the run database. A run that fails
+//! (instability, NaN, no quasi-static response) is recorded and left out; a point whose runs
+//! all fail has no misfit and is left out of the surrogate, never fatal.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::database::{Database, Evaluation, Purpose, key};
+use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, sn_misfit};
+use super::params::{Parameter, apply};
+use crate::error::Result;
+use crate::io::lab_data::{DegradationCurve, SnPoint};
+use crate::io::scene::{Scene, TestSection};
+use crate::run::{run_cyclic_scene, run_monotonic_scene};
+
+/// What every evaluation of a stage shares.
+pub struct StageContext<'a> {
+    /// `monotonic` or `fatigue`.
+    pub stage: &'static str,
+    /// The scene whose fields the parameters set.
+    pub scene: &'a Scene,
+    /// Free parameters.
+    pub params: &'a [Parameter],
+    /// Fidelity label for the records.
+    pub fidelity: String,
+    /// Run database.
+    pub db: &'a Database,
+    /// Stage-specific data.
+    pub data: StageData<'a>,
+}
+
+/// The data a stage fits.
+pub enum StageData<'a> {
+    /// Stage 1.
+    Monotonic(&'a MonotonicTarget),
+    /// Stage 2, with the P_ult of each packing seed measured once (stage-1 parameters are
+    /// fixed, so P_ult of a packing does not change from point to point).
+    Fatigue {
+        /// S–N points.
+        sn: &'a [SnPoint],
+        /// Degradation curves with their stress ratios.
+        degradation: &'a [(f64, DegradationCurve)],
+        /// Weights (S–N, degradation).
+        weights: (f64, f64),
+        /// P_ult by packing seed.
+        ultimate: &'a [(u64, f64)],
+    },
+}
+
+impl StageData<'_> {
+    /// Stress ratios the fatigue stage must run at.
+    pub fn stress_ratios(&self) -> Vec<f64> {
+        let StageData::Fatigue {
+            sn, degradation, ..
+        } = self
+        else {
+            return vec![];
+        };
+        let mut v: Vec<f64> = sn
+            .iter()
+            .map(|p| p.stress_ratio)
+            .chain(degradation.iter().map(|d| d.0))
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        v
+    }
+}
+
+impl StageContext<'_> {
+    /// Evaluates the points (in parallel), reusing the database; returns them in order.
+    pub fn evaluate(
+        &self,
+        points: &[Vec<f64>],
+        seeds: &[u64],
+        purpose: Purpose,
+    ) -> Result<Vec<Evaluation>> {
+        points
+            .par_iter()
+            .map(|u| self.evaluate_one(u, seeds, purpose))
+            .collect()
+    }
+
+    /// Whether the parameters at `u` make a valid material (e.g. C0 > σt0·tan φ); the reason
+    /// if not.
+    pub fn feasible(&self, u: &[f64]) -> std::result::Result<(), String> {
+        let mut file = self.scene.file.clone();
+        apply(&mut file, self.params, u);
+        crate::io::scene::material_params(&file.material).map(|_| ())
+    }
+
+    fn evaluate_one(&self, u: &[f64], seeds: &[u64], purpose: Purpose) -> Result<Evaluation> {
+        let context = match &self.data {
+            StageData::Monotonic(_) => String::new(),
+            // Stage-2 results depend on the stage-1 material of the scene.
+            StageData::Fatigue { .. } => format!("{:?}", self.scene.file.material),
+        };
+        let k = key(self.stage, u, seeds, &self.fidelity, &context);
+        if let Some(e) = self.db.get(&k) {
+            return Ok(e);
+        }
+        let start = Instant::now();
+        let mut file = self.scene.file.clone();
+        let params = apply(&mut file, self.params, u);
+        if let Err(why) = self.feasible(u) {
+            // Not a DEM failure: the point is outside the material's valid region.
+            let e = Evaluation {
+                key: k,
+                stage: self.stage.to_string(),
+                purpose,
+                unit: u.to_vec(),
+                params,
+                seeds: seeds.to_vec(),
+                fidelity: self.fidelity.clone(),
+                misfit: None,
+                dem_runs: 0,
+                failures: vec![format!("infeasible: {why}")],
+                features: vec![],
+                curve: vec![],
+                lives: vec![],
+                wall_s: 0.0,
+            };
+            self.db.append(&e)?;
+            return Ok(e);
+        }
+        let mut scene = self.scene.clone();
+        scene.file = file;
+        // Leave out what the misfit does not need.
+        scene.file.outputs.cracks_svg = false;
+        scene.file.outputs.report_svg = false;
+        scene.file.numerics.energy_balance = false;
+        let mut failures = Vec::new();
+        let (misfit, features, curve, dem_runs, lives) = match &self.data {
+            StageData::Monotonic(target) => {
+                let runs: Vec<_> = seeds
+                    .par_iter()
+                    .map(|&s| run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {}))
+                    .collect();
+                let mut curves = Vec::new();
+                let (mut fs, mut fe, mut n) = (0.0, 0.0, 0.0);
+                for (r, s) in runs.into_iter().zip(seeds) {
+                    match r {
+                        Ok(run) => {
+                            let dims = run.rig.dims();
+                            let c = &run.result.curve;
+                            curves.push((
+                                c.iter()
+                                    .map(|p| dims.flexural_strain(p.deflection))
+                                    .collect(),
+                                c.iter().map(|p| dims.flexural_stress(p.load)).collect(),
+                            ));
+                            fs += run.summary.flexural_strength_mpa;
+                            fe += run.summary.flexural_modulus_mpa;
+                            n += 1.0;
+                        }
+                        Err(e) => failures.push(format!("seed {s}: {e}")),
+                    }
+                }
+                if curves.is_empty() {
+                    (None, vec![], vec![], seeds.len(), vec![])
+                } else {
+                    let (m, mean) = target.misfit(&curves);
+                    let curve = target.grid.iter().copied().zip(mean).collect();
+                    let features = vec![
+                        ("flexural_strength_mpa".to_string(), fs / n),
+                        ("flexural_modulus_mpa".to_string(), fe / n),
+                    ];
+                    (
+                        m.is_finite().then_some(m),
+                        features,
+                        curve,
+                        seeds.len(),
+                        vec![],
+                    )
+                }
+            }
+            StageData::Fatigue {
+                sn,
+                degradation,
+                weights,
+                ultimate,
+            } => {
+                let ratios = self.data.stress_ratios();
+                let jobs: Vec<(f64, u64)> = ratios
+                    .iter()
+                    .flat_map(|&r| seeds.iter().map(move |&s| (r, s)))
+                    .collect();
+                let runs: Vec<_> = jobs
+                    .par_iter()
+                    .map(|&(sr, s)| {
+                        let mut sc = scene.clone().with_seed(s);
+                        if let TestSection::Cyclic(t) = &mut sc.file.test {
+                            t.stress_ratio = sr;
+                            t.ultimate_load_n = ultimate.iter().find(|u| u.0 == s).map(|u| u.1);
+                        }
+                        run_cyclic_scene(&sc, &mut |_| {})
+                    })
+                    .collect();
+                let mut lives = Vec::new();
+                for (r, (sr, s)) in runs.into_iter().zip(&jobs) {
+                    match r {
+                        Ok(run) => {
+                            let e0 = run.result.initial_modulus;
+                            lives.push(ModelLife {
+                                stress_ratio: *sr,
+                                cycles: run.summary.cycles_to_failure,
+                                runout: run.summary.runout,
+                                degradation: run
+                                    .result
+                                    .cycles
+                                    .iter()
+                                    .map(|c| (c.cycle, if e0 > 0.0 { c.modulus / e0 } else { 0.0 }))
+                                    .collect(),
+                            });
+                        }
+                        Err(e) => failures.push(format!("seed {s} at SR {sr}: {e}")),
+                    }
+                }
+                let r_sn = sn_misfit(sn, &lives);
+                let r_deg = degradation_misfit(degradation, &lives);
+                let misfit = match (r_sn, r_deg) {
+                    (None, None) => None,
+                    (a, b) => Some(
+                        (weights.0 * a.unwrap_or(0.0).powi(2)
+                            + weights.1 * b.unwrap_or(0.0).powi(2))
+                        .sqrt(),
+                    ),
+                };
+                let mut features = vec![];
+                if let Some(a) = r_sn {
+                    features.push(("sn_misfit_decades".to_string(), a));
+                }
+                if let Some(b) = r_deg {
+                    features.push(("degradation_misfit".to_string(), b));
+                }
+                let curve = lives.iter().map(|l| (l.stress_ratio, l.cycles)).collect();
+                // A point with a failed run at some ratio is not comparable with the others.
+                let misfit = if failures.is_empty() { misfit } else { None };
+                (misfit, features, curve, jobs.len(), lives)
+            }
+        };
+        let e = Evaluation {
+            key: k,
+            stage: self.stage.to_string(),
+            purpose,
+            unit: u.to_vec(),
+            params,
+            seeds: seeds.to_vec(),
+            fidelity: self.fidelity.clone(),
+            misfit,
+            dem_runs,
+            failures,
+            features,
+            curve,
+            lives,
+            wall_s: start.elapsed().as_secs_f64(),
+        };
+        self.db.append(&e)?;
+        Ok(e)
+    }
+}

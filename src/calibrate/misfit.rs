@@ -1,0 +1,267 @@
+//! Misfits between model and lab data.
+//!
+//! Monotonic: whole curves. Data and model curves are each averaged over their beams on one
+//! strain grid (0 to the median last strain of the data), a curve that ends early keeps its
+//! last stress, and the misfit is the RMS stress difference over the grid divided by the peak
+//! of the data's mean curve (a relative RMS: 0.05 = 5 %).
+//!
+//! Fatigue: S–N points in decades of life (a runout only counts if the model fails before
+//! it: right-censoring), degradation curves in modulus ratio, combined as
+//! √(w_sn·r_sn² + w_deg·r_deg²).
+
+use crate::io::lab_data::{DegradationCurve, FlexuralCurve, SnPoint};
+
+/// Points of the strain grid.
+pub const GRID_POINTS: usize = 40;
+
+/// Linear interpolation of y(x) at `t` for increasing `x`; holds the end values outside.
+pub fn interpolate(x: &[f64], y: &[f64], t: f64) -> f64 {
+    match x.iter().position(|&v| v >= t) {
+        None => *y.last().unwrap_or(&0.0),
+        Some(0) => y[0],
+        Some(k) => {
+            let (x0, x1) = (x[k - 1], x[k]);
+            let w = if x1 > x0 { (t - x0) / (x1 - x0) } else { 1.0 };
+            y[k - 1] + w * (y[k] - y[k - 1])
+        }
+    }
+}
+
+/// The strain grid of a data set.
+pub fn strain_grid(data: &[FlexuralCurve]) -> Vec<f64> {
+    let mut ends: Vec<f64> = data
+        .iter()
+        .map(|c| *c.strain.last().unwrap_or(&0.0))
+        .collect();
+    ends.sort_by(f64::total_cmp);
+    let end = ends.get(ends.len() / 2).copied().unwrap_or(0.0);
+    (0..GRID_POINTS)
+        .map(|k| end * k as f64 / (GRID_POINTS - 1) as f64)
+        .collect()
+}
+
+/// Mean stress of several (strain, stress) curves on `grid`.
+pub fn mean_curve(curves: &[(Vec<f64>, Vec<f64>)], grid: &[f64]) -> Vec<f64> {
+    grid.iter()
+        .map(|&e| {
+            curves
+                .iter()
+                .map(|(x, y)| interpolate(x, y, e))
+                .sum::<f64>()
+                / curves.len().max(1) as f64
+        })
+        .collect()
+}
+
+/// Relative RMS of `model − data` on a common grid, by the data's peak.
+pub fn relative_rms(model: &[f64], data: &[f64]) -> f64 {
+    let peak = data.iter().copied().fold(0.0, f64::max);
+    if peak <= 0.0 || model.is_empty() {
+        return f64::INFINITY;
+    }
+    let ss: f64 = model.iter().zip(data).map(|(m, d)| (m - d).powi(2)).sum();
+    (ss / model.len() as f64).sqrt() / peak
+}
+
+/// The data side of the monotonic misfit, computed once.
+#[derive(Debug, Clone)]
+pub struct MonotonicTarget {
+    /// Strain grid.
+    pub grid: Vec<f64>,
+    /// Mean data stress on the grid (Pa).
+    pub mean: Vec<f64>,
+    /// RMS of single beams about the data mean, relative to its peak: the beam-to-beam
+    /// scatter (sample estimate, n − 1).
+    pub beam_scatter: f64,
+    /// Number of beams.
+    pub beams: usize,
+}
+
+impl MonotonicTarget {
+    /// Builds the target from the lab curves.
+    pub fn new(data: &[FlexuralCurve]) -> Self {
+        let grid = strain_grid(data);
+        let curves: Vec<_> = data
+            .iter()
+            .map(|c| (c.strain.clone(), c.stress.clone()))
+            .collect();
+        let mean = mean_curve(&curves, &grid);
+        let n = data.len();
+        let beam_scatter = if n > 1 {
+            let ss: f64 = curves
+                .iter()
+                .map(|c| relative_rms(&mean_curve(std::slice::from_ref(c), &grid), &mean).powi(2))
+                .sum();
+            (ss / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        Self {
+            grid,
+            mean,
+            beam_scatter,
+            beams: n,
+        }
+    }
+
+    /// Misfit of model curves (strain, stress in Pa), averaged over the model's packings.
+    pub fn misfit(&self, model: &[(Vec<f64>, Vec<f64>)]) -> (f64, Vec<f64>) {
+        let m = mean_curve(model, &self.grid);
+        (relative_rms(&m, &self.mean), m)
+    }
+}
+
+/// One model result at a stress ratio.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ModelLife {
+    /// Stress ratio.
+    pub stress_ratio: f64,
+    /// Cycles to failure (or cycles reached, if a runout).
+    pub cycles: f64,
+    /// Stopped at the cycle cap without failing.
+    pub runout: bool,
+    /// (cycle, modulus ratio) record.
+    pub degradation: Vec<(f64, f64)>,
+}
+
+/// S–N misfit (decades, RMS) of the data points against model lives at the same stress
+/// ratios (median log10 N of the model's packings at each ratio).
+pub fn sn_misfit(data: &[SnPoint], model: &[ModelLife]) -> Option<f64> {
+    let mut ss = 0.0;
+    let mut n = 0;
+    for p in data {
+        let mut logs: Vec<f64> = model
+            .iter()
+            .filter(|m| (m.stress_ratio - p.stress_ratio).abs() < 1e-9)
+            .map(|m| m.cycles.max(1.0).log10())
+            .collect();
+        if logs.is_empty() {
+            continue;
+        }
+        logs.sort_by(f64::total_cmp);
+        let med = if logs.len() % 2 == 1 {
+            logs[logs.len() / 2]
+        } else {
+            0.5 * (logs[logs.len() / 2 - 1] + logs[logs.len() / 2])
+        };
+        let d = p.cycles.log10();
+        let r = if p.runout {
+            (d - med).max(0.0)
+        } else {
+            med - d
+        };
+        ss += r * r;
+        n += 1;
+    }
+    (n > 0).then(|| (ss / n as f64).sqrt())
+}
+
+/// Degradation misfit (modulus ratio, RMS over all data points): the model's mean ratio
+/// over its packings at each data cycle, interpolated in log cycle; a model curve that ends
+/// (failure) holds its last ratio.
+pub fn degradation_misfit(data: &[(f64, DegradationCurve)], model: &[ModelLife]) -> Option<f64> {
+    let mut ss = 0.0;
+    let mut n = 0;
+    for (sr, curve) in data {
+        let runs: Vec<&ModelLife> = model
+            .iter()
+            .filter(|m| (m.stress_ratio - sr).abs() < 1e-9 && !m.degradation.is_empty())
+            .collect();
+        if runs.is_empty() {
+            continue;
+        }
+        for (&c, &r) in curve.cycle.iter().zip(&curve.ratio) {
+            let m: f64 = runs
+                .iter()
+                .map(|run| {
+                    let x: Vec<f64> = run
+                        .degradation
+                        .iter()
+                        .map(|p| p.0.max(1.0).log10())
+                        .collect();
+                    let y: Vec<f64> = run.degradation.iter().map(|p| p.1).collect();
+                    interpolate(&x, &y, c.max(1.0).log10())
+                })
+                .sum::<f64>()
+                / runs.len() as f64;
+            ss += (m - r).powi(2);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (ss / n as f64).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_holds_the_ends() {
+        let x = [0.0, 1.0, 2.0];
+        let y = [0.0, 10.0, 4.0];
+        assert_eq!(interpolate(&x, &y, -1.0), 0.0);
+        assert_eq!(interpolate(&x, &y, 0.5), 5.0);
+        assert_eq!(interpolate(&x, &y, 1.5), 7.0);
+        assert_eq!(interpolate(&x, &y, 3.0), 4.0);
+    }
+
+    #[test]
+    fn identical_curves_have_no_misfit_and_a_scaled_one_its_scale() {
+        let strain: Vec<f64> = (0..50).map(|k| k as f64 * 4e-6).collect();
+        let stress: Vec<f64> = strain.iter().map(|e| 5e9 * e * (1.0 - e / 4e-4)).collect();
+        let c = FlexuralCurve {
+            file: "x".into(),
+            strain: strain.clone(),
+            stress: stress.clone(),
+        };
+        let t = MonotonicTarget::new(&[c.clone(), c]);
+        assert_eq!(t.beam_scatter, 0.0);
+        let (r, _) = t.misfit(&[(strain.clone(), stress.clone())]);
+        assert!(r < 1e-12);
+        let scaled: Vec<f64> = stress.iter().map(|s| 1.1 * s).collect();
+        let (r, _) = t.misfit(&[(strain, scaled)]);
+        // RMS of 0.1·σ(ε) over the grid, by the peak.
+        let rms =
+            (t.mean.iter().map(|s| (0.1 * s).powi(2)).sum::<f64>() / t.mean.len() as f64).sqrt();
+        let peak = t.mean.iter().copied().fold(0.0, f64::max);
+        assert!((r - rms / peak).abs() < 1e-12);
+    }
+
+    #[test]
+    fn runouts_are_censored_in_the_sn_misfit() {
+        let data = [
+            SnPoint {
+                stress_ratio: 0.8,
+                cycles: 1e4,
+                runout: false,
+            },
+            SnPoint {
+                stress_ratio: 0.7,
+                cycles: 1e5,
+                runout: true,
+            },
+        ];
+        let model = |n7: f64| {
+            vec![
+                ModelLife {
+                    stress_ratio: 0.8,
+                    cycles: 1e3,
+                    runout: false,
+                    degradation: vec![],
+                },
+                ModelLife {
+                    stress_ratio: 0.7,
+                    cycles: n7,
+                    runout: false,
+                    degradation: vec![],
+                },
+            ]
+        };
+        // The model outlives the runout: no penalty for that point; 1 decade on the other.
+        let r = sn_misfit(&data, &model(1e6)).expect("points");
+        assert!((r - (0.5f64).sqrt()).abs() < 1e-12);
+        // The model fails 1 decade before the runout count: penalised.
+        let r = sn_misfit(&data, &model(1e4)).expect("points");
+        assert!((r - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,437 @@
+//! Calibration: fit contact parameters to monotonic four-point-bending curves (stage 1) and
+//! Paris-law parameters to modulus-degradation curves and S–N points (stage 2), over
+//! Gaussian-process surrogates of the DEM.
+//!
+//! Method per stage ([`stage::search`]): a maximin Latin hypercube (default 10 points per
+//! free parameter, Loeppky, Sacks & Welch 2009), a GP of ln(misfit) ([`gp`]), expected
+//! improvement infill with true DEM runs ([`infill`]), Nelder–Mead on the GP mean, the
+//! optimum run on the calibration packings, and a confirmation on fresh packings. Every DEM
+//! evaluation is kept in the run database ([`database`]). Uncertainty: an importance-sampled
+//! posterior over the surrogate ([`stage::posterior`]).
+//!
+//! Packing noise: every point of a stage runs on the same calibration packings (common
+//! random numbers), so the misfit surface is a smooth function of the parameters and the
+//! surrogate sees no packing noise between points; the packing bias that remains is checked
+//! by the confirmation on fresh packings, and the GP keeps a nugget for what is left.
+
+pub mod campaign;
+pub mod database;
+pub mod design;
+pub mod direct;
+pub mod emulator;
+pub mod evaluate;
+pub mod gp;
+pub mod infill;
+pub mod misfit;
+pub mod nm;
+pub mod outputs;
+pub mod params;
+pub mod stage;
+
+use std::path::Path;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use campaign::Campaign;
+use database::{Database, Evaluation, Purpose, key};
+use evaluate::{StageContext, StageData};
+use misfit::MonotonicTarget;
+use params::Parameter;
+use stage::{
+    Marginal, SearchOutcome, SearchPlan, SurrogateKind, is_identifiable, posterior, search,
+};
+
+use crate::ensemble::member_seed;
+use crate::error::{Error, Result};
+use crate::io::scene::Scene;
+
+/// Seeds of the calibration packings of a stage (never the data's seeds: those are stated
+/// with the data and are small integers; these are SplitMix64 outputs).
+pub fn calibration_seeds(seed: u64, stage: u64, n: usize) -> Vec<u64> {
+    (0..n)
+        .map(|k| member_seed(seed ^ (stage << 32), k))
+        .collect()
+}
+
+/// Seeds of the confirmation packings (disjoint from the calibration ones).
+pub fn confirmation_seeds(seed: u64, stage: u64, n: usize) -> Vec<u64> {
+    (0..n)
+        .map(|k| member_seed(seed ^ (stage << 32) ^ 0x5EED_C0F1, 1000 + k))
+        .collect()
+}
+
+/// One fitted parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct FittedParameter {
+    /// Scene field.
+    pub name: String,
+    /// Calibrated value (scene-file units): the surrogate's optimum.
+    pub value: f64,
+    /// Posterior mean (scene-file units).
+    pub posterior_mean: f64,
+    /// Posterior 95 % range (scene-file units).
+    pub range95: (f64, f64),
+    /// Posterior sd in the unit cube (uniform: 0.289).
+    pub sd_unit: f64,
+    /// False when the data given hardly constrain it (posterior sd ≥ 0.2 in the unit cube).
+    pub identifiable: bool,
+    /// The value the twin data were generated with, if the campaign states it.
+    pub true_value: Option<f64>,
+    /// Relative error against `true_value`.
+    pub relative_error: Option<f64>,
+}
+
+/// The outcome of one stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageSummary {
+    /// Fitted parameters.
+    pub parameters: Vec<FittedParameter>,
+    /// Posterior correlations (order of `parameters`).
+    pub correlation: Vec<Vec<f64>>,
+    /// Misfit of the optimum on the calibration packings.
+    pub misfit_calibration_packings: Option<f64>,
+    /// Misfit of the optimum on fresh packings.
+    pub misfit_fresh_packings: Option<f64>,
+    /// Leave-one-out Q² of the final surrogate (of ln misfit).
+    pub surrogate_q2: f64,
+    /// Fraction of LOO standardised residuals inside ±1.96.
+    pub surrogate_loo_coverage_95: f64,
+    /// Largest |standardised LOO residual|.
+    pub surrogate_loo_max_abs_residual: f64,
+    /// GP length scales (unit cube) and nugget.
+    pub surrogate_length_scales: Vec<f64>,
+    /// GP nugget (fraction of the process variance).
+    pub surrogate_nugget: f64,
+    /// Noise scale of the misfit used by the posterior.
+    pub noise_scale: f64,
+    /// Kish effective sample size of the posterior sampling.
+    pub posterior_effective_samples: f64,
+    /// Parameter points evaluated with the DEM.
+    pub points: usize,
+    /// DEM runs of the stage (packings × stress ratios per point, plus P_ult runs).
+    pub dem_runs: usize,
+    /// DEM runs until the misfit first reached the target (None: never).
+    pub dem_runs_to_target: Option<usize>,
+    /// The target misfit.
+    pub target_misfit: f64,
+    /// Points whose DEM runs all failed (left out of the fit).
+    pub failed_points: usize,
+}
+
+/// `summary.json` of a calibration.
+#[derive(Debug, Clone, Serialize)]
+pub struct CalibrationSummary {
+    /// Campaign name.
+    pub campaign: String,
+    /// Campaign file.
+    pub campaign_file: String,
+    /// Fidelity preset of the DEM runs.
+    pub fidelity: String,
+    /// Stage 1.
+    pub monotonic: StageSummary,
+    /// Stage 2.
+    pub fatigue: Option<StageSummary>,
+    /// DEM runs of the whole campaign (including ones reused from the run database).
+    pub dem_evaluations: usize,
+    /// Of those, runs found in the run database instead of being run again.
+    pub dem_evaluations_reused: usize,
+    /// Q² by stage.
+    pub surrogate_q2: Vec<(String, f64)>,
+    /// Wall time of this invocation (s).
+    pub wall_s: f64,
+    /// Threads.
+    pub threads: usize,
+}
+
+/// Everything a calibration produced (for the outputs and the report).
+pub struct CalibrationRun {
+    /// The summary.
+    pub summary: CalibrationSummary,
+    /// Stage-1 search.
+    pub monotonic: SearchOutcome,
+    /// Stage-1 confirmation.
+    pub monotonic_confirm: Evaluation,
+    /// Stage-1 data target.
+    pub target: MonotonicTarget,
+    /// Stage-2 search and confirmation.
+    pub fatigue: Option<(SearchOutcome, Evaluation)>,
+    /// Calibrated monotonic scene.
+    pub calibrated_scene: Scene,
+    /// Calibrated cyclic scene (stage 2).
+    pub calibrated_cyclic: Option<Scene>,
+}
+
+/// Options of [`run_campaign`].
+#[derive(Debug, Clone, Default)]
+pub struct CalibrateOptions {
+    /// Discard an existing run database (moved to `evaluations.jsonl.old`).
+    pub fresh: bool,
+    /// Target misfits (stage 1, stage 2) for the evaluations-to-target count.
+    pub targets: (f64, f64),
+}
+
+pub(crate) fn fidelity_label(c: &Campaign) -> String {
+    c.file
+        .fidelity
+        .map_or("scene".into(), |p| format!("{p:?}").to_lowercase())
+}
+
+/// Runs a campaign into `out` (the run database lives there). `progress(stage, done, total)`.
+pub fn run_campaign(
+    c: &Campaign,
+    out: &Path,
+    opts: &CalibrateOptions,
+    progress: &(dyn Fn(&str, usize, usize) + Sync),
+) -> Result<CalibrationRun> {
+    let start = Instant::now();
+    let db = Database::open(out, opts.fresh)?;
+    let fidelity = fidelity_label(c);
+    let m = &c.file.monotonic;
+    let d1 = m.parameters.len();
+    let target = MonotonicTarget::new(&c.curves);
+    let seeds = calibration_seeds(c.file.seed, 1, m.specimens);
+    let ctx = StageContext {
+        stage: "monotonic",
+        scene: &c.monotonic_scene,
+        params: &m.parameters,
+        fidelity: fidelity.clone(),
+        db: &db,
+        data: StageData::Monotonic(&target),
+    };
+    let plan = SearchPlan {
+        dims: d1,
+        initial: m.initial_points.unwrap_or(10 * d1),
+        infill: m.infill_points,
+        seed: c.file.seed,
+    };
+    let s1 = search(
+        plan,
+        &SurrogateKind::Curve(target.mean.clone()),
+        &|pts, purpose| ctx.evaluate(pts, &seeds, purpose),
+        &|u| ctx.feasible(u).is_ok(),
+        &|done, total| progress("stage 1 (monotonic)", done, total),
+    )?;
+    let fresh = confirmation_seeds(c.file.seed, 1, m.confirm_specimens);
+    let confirm1 = ctx
+        .evaluate(std::slice::from_ref(&s1.optimum), &fresh, Purpose::Confirm)?
+        .remove(0);
+    // Misfit expected at the truth from packing scatter alone: data mean over `beams`, model
+    // mean over `specimens` packings.
+    let expected =
+        target.beam_scatter * (1.0 / target.beams.max(1) as f64 + 1.0 / m.specimens as f64).sqrt();
+    let noise1 = expected.max(s1.optimum_misfit.unwrap_or(0.0)).max(1e-3);
+    let sum1 = summarise(
+        &s1,
+        &confirm1,
+        &m.parameters,
+        noise1,
+        opts.targets.0,
+        c.file.seed,
+    );
+
+    let mut calibrated_scene = c.monotonic_scene.clone();
+    let stage1_values = params::apply(&mut calibrated_scene.file, &m.parameters, &s1.optimum);
+
+    let mut fatigue = None;
+    let mut calibrated_cyclic = None;
+    let mut sum2 = None;
+    if let Some(f) = &c.fatigue {
+        let st = &f.stage;
+        let mut scene = f.scene.clone();
+        for (name, v) in &stage1_values {
+            if let Some(p) = m.parameters.iter().find(|p| &p.name == name) {
+                for field in p.fields() {
+                    params::set(&mut scene.file, field, *v);
+                }
+            }
+        }
+        let seeds2 = calibration_seeds(c.file.seed, 2, st.specimens);
+        let fresh2 = confirmation_seeds(c.file.seed, 2, st.confirm_specimens);
+        let all_seeds: Vec<u64> = seeds2.iter().chain(&fresh2).copied().collect();
+        let fidelity = st
+            .fidelity
+            .map_or(fidelity.clone(), |p| format!("{p:?}").to_lowercase());
+        let material = format!("{:?}", scene.file.material);
+        let ult: Vec<(u64, f64)> = all_seeds
+            .par_iter()
+            .map(|&s| ultimate(&db, &scene, s, &fidelity, &material).map(|p| (s, p)))
+            .collect::<Result<_>>()?;
+        let ctx2 = StageContext {
+            stage: "fatigue",
+            scene: &scene,
+            params: &st.parameters,
+            fidelity: fidelity.clone(),
+            db: &db,
+            data: StageData::Fatigue {
+                sn: &f.sn,
+                degradation: &f.degradation,
+                weights: (st.sn_weight, st.degradation_weight),
+                ultimate: &ult,
+            },
+        };
+        let d2 = st.parameters.len();
+        let plan2 = SearchPlan {
+            dims: d2,
+            initial: st.initial_points.unwrap_or(10 * d2),
+            infill: st.infill_points,
+            seed: c.file.seed.wrapping_add(2),
+        };
+        let s2 = search(
+            plan2,
+            &SurrogateKind::LogMisfit,
+            &|pts, purpose| ctx2.evaluate(pts, &seeds2, purpose),
+            &|u| ctx2.feasible(u).is_ok(),
+            &|done, total| progress("stage 2 (fatigue)", done, total),
+        )?;
+        let confirm2 = ctx2
+            .evaluate(std::slice::from_ref(&s2.optimum), &fresh2, Purpose::Confirm)?
+            .remove(0);
+        let noise2 = s2.optimum_misfit.unwrap_or(0.0).max(0.05);
+        let mut s = summarise(
+            &s2,
+            &confirm2,
+            &st.parameters,
+            noise2,
+            opts.targets.1,
+            c.file.seed + 2,
+        );
+        s.dem_runs += all_seeds.len();
+        sum2 = Some(s);
+        let mut cyc = scene.clone();
+        params::apply(&mut cyc.file, &st.parameters, &s2.optimum);
+        // The calibrated material also goes into the monotonic scene.
+        let fs = cyc.file.fatigue.clone();
+        calibrated_scene.file.fatigue = fs;
+        calibrated_cyclic = Some(cyc);
+        fatigue = Some((s2, confirm2));
+    }
+    let dem_evaluations = sum1.dem_runs + sum2.as_ref().map_or(0, |s| s.dem_runs);
+    let reused: usize = db.reused.load(std::sync::atomic::Ordering::Relaxed);
+    let mut q2 = vec![("monotonic".to_string(), sum1.surrogate_q2)];
+    if let Some(s) = &sum2 {
+        q2.push(("fatigue".into(), s.surrogate_q2));
+    }
+    let summary = CalibrationSummary {
+        campaign: c.file.name.clone(),
+        campaign_file: c.path.display().to_string(),
+        fidelity,
+        monotonic: sum1,
+        fatigue: sum2,
+        dem_evaluations,
+        dem_evaluations_reused: reused,
+        surrogate_q2: q2,
+        wall_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    Ok(CalibrationRun {
+        summary,
+        monotonic: s1,
+        monotonic_confirm: confirm1,
+        target,
+        fatigue,
+        calibrated_scene,
+        calibrated_cyclic,
+    })
+}
+
+/// P_ult of one packing of the stage-2 scene, from the database or a monotonic DEM run.
+fn ultimate(
+    db: &Database,
+    scene: &Scene,
+    seed: u64,
+    fidelity: &str,
+    material: &str,
+) -> Result<f64> {
+    let k = key("ultimate_load", &[], &[seed], fidelity, material);
+    if let Some(e) = db.get(&k) {
+        return e
+            .features
+            .first()
+            .map(|f| f.1)
+            .ok_or_else(|| Error::Other("run database: P_ult record without a value".into()));
+    }
+    let t = Instant::now();
+    let (p, _) = crate::run::ultimate_load(&scene.clone().with_seed(seed))?;
+    db.append(&Evaluation {
+        key: k,
+        stage: "ultimate_load".into(),
+        purpose: Purpose::Design,
+        unit: vec![],
+        params: vec![],
+        seeds: vec![seed],
+        fidelity: fidelity.into(),
+        misfit: None,
+        dem_runs: 1,
+        failures: vec![],
+        features: vec![("ultimate_load_n".into(), p)],
+        curve: vec![],
+        lives: vec![],
+        wall_s: t.elapsed().as_secs_f64(),
+    })?;
+    Ok(p)
+}
+
+fn summarise(
+    s: &SearchOutcome,
+    confirm: &Evaluation,
+    params: &[Parameter],
+    noise: f64,
+    target: f64,
+    seed: u64,
+) -> StageSummary {
+    let d = params.len();
+    let (marginals, correlation, ess) =
+        posterior(&|u| s.surrogate.misfit(u), d, noise, 20_000, seed ^ 0xABCD);
+    let (theta, nugget) = s.surrogate.hyper();
+    let parameters = params
+        .iter()
+        .zip(&marginals)
+        .zip(&s.optimum)
+        .map(|((p, m), &u): ((&Parameter, &Marginal), &f64)| {
+            let value = p.value(u);
+            let true_value = p.truth;
+            FittedParameter {
+                name: p.name.clone(),
+                value,
+                posterior_mean: p.value(m.mean_unit),
+                range95: (p.value(m.range95_unit.0), p.value(m.range95_unit.1)),
+                sd_unit: m.sd_unit,
+                identifiable: is_identifiable(m),
+                true_value,
+                relative_error: true_value.map(|t| (value - t) / t),
+            }
+        })
+        .collect();
+    let mut runs = 0;
+    let mut to_target = None;
+    for e in &s.evaluations {
+        runs += e.dem_runs;
+        if to_target.is_none() && e.misfit.is_some_and(|m| m <= target) {
+            to_target = Some(runs);
+        }
+    }
+    StageSummary {
+        parameters,
+        correlation,
+        misfit_calibration_packings: s.optimum_misfit,
+        misfit_fresh_packings: confirm.misfit,
+        surrogate_q2: s.loo.q2,
+        surrogate_loo_coverage_95: s.loo.coverage_95,
+        surrogate_loo_max_abs_residual: s
+            .loo
+            .standardised_residuals
+            .iter()
+            .fold(0.0, |a: f64, v| a.max(v.abs())),
+        surrogate_length_scales: theta,
+        surrogate_nugget: nugget,
+        noise_scale: noise,
+        posterior_effective_samples: ess,
+        points: s.evaluations.len(),
+        dem_runs: runs + confirm.dem_runs,
+        dem_runs_to_target: to_target,
+        target_misfit: target,
+        failed_points: s.evaluations.iter().filter(|e| e.misfit.is_none()).count(),
+    }
+}

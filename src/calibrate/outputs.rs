@@ -1,0 +1,374 @@
+//! Files of a calibration: `calibrated.toml` (a scene `cemdem run` accepts, with its
+//! grading beside it), `calibrated_cyclic.toml` (stage 2), `summary.json`, and the SVG
+//! figures. Each file is written whole or not at all.
+
+use std::path::{Path, PathBuf};
+
+use super::CalibrationRun;
+use super::campaign::Campaign;
+use super::database::Evaluation;
+use super::params::{self, Parameter};
+use super::stage::SearchOutcome;
+use crate::error::{Error, Result};
+use crate::io::output::write_file_atomic;
+use crate::io::scene::Scene;
+use crate::report::calibration_svg::{Series, write_convergence_svg, write_xy_svg};
+
+fn svg_atomic(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let tmp = path.with_extension("svg.tmp");
+    draw(&tmp)?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// The original scene (before the campaign's preset) with `values` set, its grading copied
+/// beside it and the campaign's preset named, as TOML text.
+fn calibrated_scene_text(
+    original: &Path,
+    out: &Path,
+    sets: &[(&[Parameter], &[f64])],
+    fatigue: Option<&crate::io::scene::FatigueSection>,
+    c: &Campaign,
+    header: &str,
+) -> Result<String> {
+    let scene = Scene::load(original)?;
+    let mut file = scene.file.clone();
+    for (ps, u) in sets {
+        params::apply(&mut file, ps, u);
+    }
+    if let Some(f) = fatigue
+        && file.fatigue.is_some()
+    {
+        file.fatigue = Some(f.clone());
+    }
+    let grading_src = original
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(&file.specimen.grading_file);
+    let grading_dst = out.join("grading.csv");
+    std::fs::copy(&grading_src, &grading_dst).map_err(|e| Error::io(&grading_src, e))?;
+    file.specimen.grading_file = PathBuf::from("grading.csv");
+    file.fidelity.preset = c.file.fidelity;
+    let body = toml::to_string(&file).map_err(|e| Error::Other(e.to_string()))?;
+    Ok(format!("{header}{body}"))
+}
+
+fn header(c: &Campaign, what: &str) -> String {
+    format!(
+        "# {what} calibrated by `cemdem calibrate {}` (campaign `{}`, seed {}).\n\
+         # The material values are the surrogate optimum; see summary.json for their ranges.\n\n",
+        c.path.display(),
+        c.file.name,
+        c.file.seed
+    )
+}
+
+/// Writes every output of a calibration into `out`; returns the files written.
+pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
+    let base = c.path.parent().unwrap_or(Path::new("."));
+    let mut files = Vec::new();
+    let m = &c.file.monotonic;
+    let fat_section = run
+        .calibrated_cyclic
+        .as_ref()
+        .and_then(|s| s.file.fatigue.clone());
+    let text = calibrated_scene_text(
+        &base.join(&m.scene),
+        out,
+        &[(&m.parameters, &run.monotonic.optimum)],
+        fat_section.as_ref(),
+        c,
+        &header(c, "Monotonic scene"),
+    )?;
+    let p = out.join("calibrated.toml");
+    write_file_atomic(&p, text.as_bytes())?;
+    files.push(p);
+    if let (Some(f), Some((s2, _))) = (&c.fatigue, &run.fatigue) {
+        let text = calibrated_scene_text(
+            &base.join(&f.stage.scene),
+            out,
+            &[
+                (&m.parameters, &run.monotonic.optimum),
+                (&f.stage.parameters, &s2.optimum),
+            ],
+            None,
+            c,
+            &header(c, "Cyclic scene"),
+        )?;
+        let p = out.join("calibrated_cyclic.toml");
+        write_file_atomic(&p, text.as_bytes())?;
+        files.push(p);
+    }
+    let json =
+        serde_json::to_string_pretty(&run.summary).map_err(|e| Error::Other(e.to_string()))?;
+    let p = out.join("summary.json");
+    write_file_atomic(&p, json.as_bytes())?;
+    files.push(p);
+
+    // Stage 1: data against the calibrated model.
+    let mut series: Vec<Series> = c
+        .curves
+        .iter()
+        .enumerate()
+        .map(|(k, cv)| Series {
+            label: if k == 0 {
+                "lab beams".into()
+            } else {
+                String::new()
+            },
+            points: cv
+                .strain
+                .iter()
+                .zip(&cv.stress)
+                .map(|(e, s)| (e * 1e6, s * 1e-6))
+                .collect(),
+            colour: 0,
+            line: true,
+            hollow: false,
+        })
+        .collect();
+    let grid = &run.target.grid;
+    series.push(Series {
+        label: "lab mean".into(),
+        points: grid
+            .iter()
+            .zip(&run.target.mean)
+            .map(|(e, s)| (e * 1e6, s * 1e-6))
+            .collect(),
+        colour: 1,
+        line: true,
+        hollow: false,
+    });
+    let model = |e: &Evaluation| -> Vec<(f64, f64)> {
+        e.curve.iter().map(|(x, y)| (x * 1e6, y * 1e-6)).collect()
+    };
+    if let Some(opt) = run
+        .monotonic
+        .evaluations
+        .iter()
+        .rev()
+        .find(|e| e.purpose == super::database::Purpose::Optimum)
+    {
+        series.push(Series {
+            label: format!(
+                "model, calibration packings (misfit {:.3})",
+                opt.misfit.unwrap_or(f64::NAN)
+            ),
+            points: model(opt),
+            colour: 2,
+            line: true,
+            hollow: false,
+        });
+    }
+    series.push(Series {
+        label: format!(
+            "model, {} fresh packings (misfit {:.3})",
+            run.monotonic_confirm.seeds.len(),
+            run.monotonic_confirm.misfit.unwrap_or(f64::NAN)
+        ),
+        points: model(&run.monotonic_confirm),
+        colour: 3,
+        line: true,
+        hollow: false,
+    });
+    let p = out.join("fit_monotonic.svg");
+    svg_atomic(&p, |t| {
+        write_xy_svg(
+            t,
+            &format!(
+                "{}: flexural curves, lab data against the calibrated model",
+                c.file.name
+            ),
+            ("flexural strain (µε)", "flexural stress (MPa)"),
+            (false, false),
+            &series,
+        )
+    })?;
+    files.push(p);
+    files.extend(stage_figures(
+        out,
+        "monotonic",
+        &run.monotonic,
+        &m.parameters,
+        run.summary.monotonic.target_misfit,
+    )?);
+
+    if let (Some(f), Some((s2, confirm))) = (&c.fatigue, &run.fatigue) {
+        let mut series = vec![];
+        let (fail, runout): (Vec<&crate::io::lab_data::SnPoint>, Vec<_>) =
+            f.sn.iter().partition(|p| !p.runout);
+        series.push(Series {
+            label: "lab failures".into(),
+            points: fail.iter().map(|p| (p.cycles, p.stress_ratio)).collect(),
+            colour: 1,
+            line: false,
+            hollow: false,
+        });
+        if !runout.is_empty() {
+            series.push(Series {
+                label: "lab runouts".into(),
+                points: runout.iter().map(|p| (p.cycles, p.stress_ratio)).collect(),
+                colour: 1,
+                line: false,
+                hollow: true,
+            });
+        }
+        for (e, label, colour) in [
+            (
+                s2.evaluations
+                    .iter()
+                    .rev()
+                    .find(|e| e.purpose == super::database::Purpose::Optimum),
+                "model, calibration packings",
+                2,
+            ),
+            (Some(confirm), "model, fresh packings", 3),
+        ] {
+            if let Some(e) = e {
+                series.push(Series {
+                    label: label.into(),
+                    points: e.lives.iter().map(|l| (l.cycles, l.stress_ratio)).collect(),
+                    colour,
+                    line: false,
+                    hollow: false,
+                });
+            }
+        }
+        let p = out.join("fit_sn.svg");
+        svg_atomic(&p, |t| {
+            write_xy_svg(
+                t,
+                &format!(
+                    "{}: S–N, lab data against the calibrated model",
+                    c.file.name
+                ),
+                ("cycles to failure (log)", "stress ratio"),
+                (true, false),
+                &series,
+            )
+        })?;
+        files.push(p);
+        if !f.degradation.is_empty() {
+            let mut series = vec![];
+            for (k, (sr, d)) in f.degradation.iter().enumerate() {
+                series.push(Series {
+                    label: if k == 0 { "lab".into() } else { String::new() },
+                    points: d
+                        .cycle
+                        .iter()
+                        .zip(&d.ratio)
+                        .map(|(a, b)| (*a, *b))
+                        .collect(),
+                    colour: 1,
+                    line: false,
+                    hollow: false,
+                });
+                for (j, l) in confirm
+                    .lives
+                    .iter()
+                    .filter(|l| (l.stress_ratio - sr).abs() < 1e-9)
+                    .enumerate()
+                {
+                    series.push(Series {
+                        label: if k == 0 && j == 0 {
+                            "model, fresh packings".into()
+                        } else {
+                            String::new()
+                        },
+                        points: l
+                            .degradation
+                            .iter()
+                            .filter(|p| p.0 >= 1.0)
+                            .copied()
+                            .collect(),
+                        colour: 3,
+                        line: true,
+                        hollow: false,
+                    });
+                }
+            }
+            let p = out.join("fit_degradation.svg");
+            svg_atomic(&p, |t| {
+                write_xy_svg(
+                    t,
+                    &format!(
+                        "{}: modulus degradation, lab data against the calibrated model",
+                        c.file.name
+                    ),
+                    ("cycle (log)", "modulus ratio E_N / E_1"),
+                    (true, false),
+                    &series,
+                )
+            })?;
+            files.push(p);
+        }
+        let target = run
+            .summary
+            .fatigue
+            .as_ref()
+            .map_or(0.1, |s| s.target_misfit);
+        files.extend(stage_figures(
+            out,
+            "fatigue",
+            s2,
+            &f.stage.parameters,
+            target,
+        )?);
+    }
+    Ok(files)
+}
+
+/// Convergence and parameter-trace figures of one stage.
+fn stage_figures(
+    out: &Path,
+    stage: &str,
+    s: &SearchOutcome,
+    params: &[Parameter],
+    target: f64,
+) -> Result<Vec<PathBuf>> {
+    let mut runs = 0.0;
+    let misfits: Vec<(f64, Option<f64>)> = s
+        .evaluations
+        .iter()
+        .map(|e| {
+            runs += e.dem_runs as f64;
+            (runs, e.misfit)
+        })
+        .collect();
+    let p1 = out.join(format!("convergence_{stage}.svg"));
+    svg_atomic(&p1, |t| {
+        write_convergence_svg(
+            t,
+            &format!("Stage {stage}: misfit against DEM runs"),
+            &misfits,
+            target,
+            &[],
+        )
+    })?;
+    let series: Vec<Series> = params
+        .iter()
+        .enumerate()
+        .map(|(k, p)| Series {
+            label: format!("{} ({}–{}, {:?})", p.name, p.lower, p.upper, p.scale).to_lowercase(),
+            points: s
+                .evaluations
+                .iter()
+                .enumerate()
+                .map(|(i, e)| (i as f64 + 1.0, e.unit[k]))
+                .collect(),
+            colour: 2 + k,
+            line: true,
+            hollow: false,
+        })
+        .collect();
+    let p2 = out.join(format!("traces_{stage}.svg"));
+    svg_atomic(&p2, |t| {
+        write_xy_svg(
+            t,
+            &format!("Stage {stage}: parameter traces (position within the bounds)"),
+            ("evaluated point", "position within bounds (0–1)"),
+            (false, false),
+            &series,
+        )
+    })?;
+    Ok(vec![p1, p2])
+}

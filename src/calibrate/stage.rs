@@ -1,0 +1,404 @@
+//! One calibration stage: maximin Latin hypercube → GP of the log misfit → expected
+//! improvement infill with true DEM runs → Nelder–Mead on the GP mean → the optimum run on
+//! the calibration packings → posterior over the surrogate.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::database::{Evaluation, Purpose};
+use super::design::maximin_lhs;
+use super::emulator::CurveEmulator;
+use super::gp::{Gp, LooReport};
+use super::infill::next_point;
+use super::nm::minimise;
+use crate::error::{Error, Result};
+
+/// Runs a batch of unit points with the DEM (or finds them in the run database).
+pub type Evaluator<'a> = dyn Fn(&[Vec<f64>], Purpose) -> Result<Vec<Evaluation>> + 'a;
+
+/// Settings of a stage's search.
+#[derive(Debug, Clone, Copy)]
+pub struct SearchPlan {
+    /// Free parameters.
+    pub dims: usize,
+    /// Initial design points.
+    pub initial: usize,
+    /// Infill points.
+    pub infill: usize,
+    /// Sampler seed.
+    pub seed: u64,
+}
+
+/// What the surrogate models.
+#[derive(Debug, Clone)]
+pub enum Surrogate {
+    /// A GP of ln(misfit) (stage 2: few outputs of mixed kinds).
+    LogMisfit(Gp),
+    /// A curve emulator and the data curve the misfit is taken against (stage 1).
+    Curve(CurveEmulator, Vec<f64>),
+}
+
+impl Surrogate {
+    /// Fits the surrogate of the kind `like` to the evaluations (points with a misfit).
+    fn fit(like: &SurrogateKind, evals: &[Evaluation]) -> Option<Self> {
+        match like {
+            SurrogateKind::LogMisfit => {
+                let (x, y) = training(evals);
+                Gp::fit(&x, &y).map(Surrogate::LogMisfit)
+            }
+            SurrogateKind::Curve(data) => {
+                let ok: Vec<&Evaluation> = evals
+                    .iter()
+                    .filter(|e| e.misfit.is_some() && e.curve.len() == data.len())
+                    .collect();
+                let x: Vec<Vec<f64>> = ok.iter().map(|e| e.unit.clone()).collect();
+                let c: Vec<Vec<f64>> = ok
+                    .iter()
+                    .map(|e| e.curve.iter().map(|p| p.1 * 1e-6).collect())
+                    .collect();
+                let d: Vec<f64> = data.iter().map(|v| v * 1e-6).collect();
+                CurveEmulator::fit(&x, &c).map(|em| Surrogate::Curve(em, d))
+            }
+        }
+    }
+
+    /// Predicted misfit.
+    pub fn misfit(&self, u: &[f64]) -> f64 {
+        match self {
+            Surrogate::LogMisfit(gp) => gp.mean(u).exp(),
+            Surrogate::Curve(em, d) => em.misfit(u, d).0,
+        }
+    }
+
+    /// The quantity expected improvement works on, with its sd, and its value to beat.
+    fn ei_terms(&self, u: &[f64]) -> (f64, f64) {
+        match self {
+            Surrogate::LogMisfit(gp) => gp.predict(u),
+            Surrogate::Curve(em, d) => em.misfit(u, d),
+        }
+    }
+
+    fn ei_floor(&self, evals: &[Evaluation]) -> f64 {
+        match self {
+            // Noisy plug-in: the smallest GP mean at the evaluated points.
+            Surrogate::LogMisfit(gp) => training(evals)
+                .0
+                .iter()
+                .map(|u| gp.mean(u))
+                .fold(f64::INFINITY, f64::min),
+            Surrogate::Curve(..) => evals
+                .iter()
+                .filter_map(|e| e.misfit)
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// Leave-one-out diagnostics, on the modelled quantity: ln misfit, or the misfit computed
+    /// from leave-one-out curves.
+    fn loo(&self, evals: &[Evaluation]) -> LooReport {
+        match self {
+            Surrogate::LogMisfit(gp) => gp.leave_one_out(&training(evals).1),
+            Surrogate::Curve(em, d) => {
+                let actual: Vec<f64> = evals
+                    .iter()
+                    .filter(|e| e.misfit.is_some() && e.curve.len() == d.len())
+                    .filter_map(|e| e.misfit)
+                    .collect();
+                let pred = em.loo_misfits(d);
+                let mean = actual.iter().sum::<f64>() / actual.len().max(1) as f64;
+                let press: f64 = actual.iter().zip(&pred).map(|(a, p)| (a - p).powi(2)).sum();
+                let total: f64 = actual.iter().map(|a| (a - mean).powi(2)).sum();
+                // Per-component standardised residuals, pooled.
+                let z = em.loo_standardised();
+                let inside = z.iter().filter(|v| v.abs() <= 1.96).count();
+                LooReport {
+                    q2: if total > 0.0 {
+                        1.0 - press / total
+                    } else {
+                        0.0
+                    },
+                    coverage_95: inside as f64 / z.len().max(1) as f64,
+                    standardised_residuals: z,
+                }
+            }
+        }
+    }
+
+    /// Length scales (of the first GP) and nugget, for the summary.
+    pub fn hyper(&self) -> (Vec<f64>, f64) {
+        match self {
+            Surrogate::LogMisfit(gp) => (gp.theta.clone(), gp.nugget),
+            Surrogate::Curve(em, _) => em
+                .gps
+                .first()
+                .map_or((vec![], 0.0), |g| (g.theta.clone(), g.nugget)),
+        }
+    }
+}
+
+/// Which surrogate a stage uses.
+#[derive(Debug, Clone)]
+pub enum SurrogateKind {
+    /// GP of ln misfit.
+    LogMisfit,
+    /// Curve emulator against this data curve (Pa on the misfit grid).
+    Curve(Vec<f64>),
+}
+
+/// What a stage's search produced.
+#[derive(Debug, Clone)]
+pub struct SearchOutcome {
+    /// Every evaluation, in order (design, infill, optimum).
+    pub evaluations: Vec<Evaluation>,
+    /// The final surrogate.
+    pub surrogate: Surrogate,
+    /// Leave-one-out diagnostics of the final surrogate.
+    pub loo: LooReport,
+    /// The surrogate's optimum (unit cube).
+    pub optimum: Vec<f64>,
+    /// Misfit of the optimum's DEM run on the calibration packings.
+    pub optimum_misfit: Option<f64>,
+}
+
+/// Training set: points with a misfit, y = ln misfit.
+pub fn training(evals: &[Evaluation]) -> (Vec<Vec<f64>>, Vec<f64>) {
+    evals
+        .iter()
+        .filter_map(|e| {
+            e.misfit
+                .filter(|m| *m > 0.0)
+                .map(|m| (e.unit.clone(), m.ln()))
+        })
+        .unzip()
+}
+
+/// Runs the search. `feasible` says whether a point is a valid material (infeasible points
+/// of the design are recorded without DEM runs; infill and the final search avoid them).
+/// `evaluate` runs a batch of unit points with the DEM (or finds them in the run database)
+/// and returns them in order; `progress` gets (points done, points planned).
+pub fn search(
+    plan: SearchPlan,
+    kind: &SurrogateKind,
+    evaluate: &Evaluator<'_>,
+    feasible: &(dyn Fn(&[f64]) -> bool + Sync),
+    progress: &dyn Fn(usize, usize),
+) -> Result<SearchOutcome> {
+    let total = plan.initial + plan.infill + 1;
+    let design = maximin_lhs(plan.initial, plan.dims, plan.seed, 50);
+    let mut evals = evaluate(&design, Purpose::Design)?;
+    progress(evals.len(), total);
+    for k in 0..plan.infill {
+        let sur = Surrogate::fit(kind, &evals).ok_or_else(|| no_surrogate(&evals))?;
+        let failed = failed_points(&evals);
+        let feasible = |u: &[f64]| feasible(u) && !near_failure(u, &failed);
+        let all: Vec<Vec<f64>> = evals.iter().map(|e| e.unit.clone()).collect();
+        let f_min = sur.ei_floor(&evals);
+        let (u, _) = next_point(
+            &|u: &[f64]| sur.ei_terms(u),
+            f_min,
+            &all,
+            plan.seed.wrapping_add(1 + k as u64),
+            4000,
+            1e-3,
+            &feasible,
+        );
+        evals.extend(evaluate(&[u], Purpose::Infill)?);
+        progress(evals.len(), total);
+    }
+    let sur = Surrogate::fit(kind, &evals).ok_or_else(|| no_surrogate(&evals))?;
+    let starts: Vec<Vec<f64>> = {
+        let mut ok: Vec<&Evaluation> = evals.iter().filter(|e| e.misfit.is_some()).collect();
+        ok.sort_by(|a, b| {
+            a.misfit
+                .unwrap_or(f64::MAX)
+                .total_cmp(&b.misfit.unwrap_or(f64::MAX))
+        });
+        ok.iter().take(3).map(|e| e.unit.clone()).collect()
+    };
+    let failed = failed_points(&evals);
+    let optimum = surrogate_minimum(&|u| sur.misfit(u), &starts, &|u: &[f64]| {
+        feasible(u) && !near_failure(u, &failed)
+    });
+    let opt = evaluate(std::slice::from_ref(&optimum), Purpose::Optimum)?;
+    let optimum_misfit = opt.first().and_then(|e| e.misfit);
+    evals.extend(opt);
+    progress(evals.len(), total);
+    // The final surrogate includes the optimum's run.
+    let surrogate = Surrogate::fit(kind, &evals).ok_or_else(|| no_surrogate(&evals))?;
+    let loo = surrogate.loo(&evals);
+    Ok(SearchOutcome {
+        evaluations: evals,
+        surrogate,
+        loo,
+        optimum,
+        optimum_misfit,
+    })
+}
+
+/// Radius (unit cube) around a point whose DEM runs failed inside which the infill and the
+/// final search do not go: the surrogate has no response there, and neighbours of an unstable
+/// setting tend to be unstable too.
+pub const FAILURE_RADIUS: f64 = 0.08;
+
+/// Points whose DEM runs failed (not the infeasible ones, which `feasible` already excludes).
+fn failed_points(evals: &[Evaluation]) -> Vec<Vec<f64>> {
+    evals
+        .iter()
+        .filter(|e| e.misfit.is_none() && e.dem_runs > 0)
+        .map(|e| e.unit.clone())
+        .collect()
+}
+
+fn near_failure(u: &[f64], failed: &[Vec<f64>]) -> bool {
+    failed.iter().any(|f| {
+        f.iter()
+            .zip(u)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            < FAILURE_RADIUS
+    })
+}
+
+fn no_surrogate(evals: &[Evaluation]) -> Error {
+    let failed = evals.iter().filter(|e| e.misfit.is_none()).count();
+    Error::Other(format!(
+        "no surrogate could be fitted: {failed} of {} points have no misfit (all their DEM runs failed); widen the bounds away from unstable settings or check the scene",
+        evals.len()
+    ))
+}
+
+/// Nelder–Mead on the surrogate misfit from the given starts, inside the unit cube and the
+/// feasible region.
+pub fn surrogate_minimum(
+    misfit: &dyn Fn(&[f64]) -> f64,
+    starts: &[Vec<f64>],
+    feasible: &dyn Fn(&[f64]) -> bool,
+) -> Vec<f64> {
+    let clamp = |u: &[f64]| u.iter().map(|v| v.clamp(0.0, 1.0)).collect::<Vec<_>>();
+    let f = |u: &[f64]| {
+        let out: f64 = u.iter().map(|v| (-v).max(0.0) + (v - 1.0).max(0.0)).sum();
+        let c = clamp(u);
+        if !feasible(&c) {
+            return f64::MAX;
+        }
+        misfit(&c) + 10.0 * out
+    };
+    let mut best = (starts[0].clone(), misfit(&starts[0]));
+    for s0 in starts {
+        if let Some((u, v)) = minimise(&f, s0, 0.05, 400, 1e-9)
+            && v < best.1
+        {
+            best = (clamp(&u), v);
+        }
+    }
+    best.0
+}
+
+/// Posterior summary of one parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct Marginal {
+    /// Posterior mean (unit cube).
+    pub mean_unit: f64,
+    /// Posterior standard deviation (unit cube; a uniform has 0.289).
+    pub sd_unit: f64,
+    /// 2.5 % and 97.5 % quantiles (unit cube).
+    pub range95_unit: (f64, f64),
+}
+
+/// Posterior over the unit cube from the surrogate: a uniform prior on the bounds, likelihood
+/// exp(−m(u)²/(2s²)) with m the GP-mean misfit and s the noise scale of the misfit, by
+/// self-normalised importance sampling of `samples` uniform points. When the posterior is
+/// too narrow for that (Kish effective sample size < 200), the sampling box shrinks to the
+/// weighted points' range ± 4 sd and is drawn again (at most four times). Returns the
+/// marginals, the correlation matrix and the final effective sample size.
+pub fn posterior(
+    misfit: &dyn Fn(&[f64]) -> f64,
+    dims: usize,
+    noise: f64,
+    samples: usize,
+    seed: u64,
+) -> (Vec<Marginal>, Vec<Vec<f64>>, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut lo, mut hi) = (vec![0.0; dims], vec![1.0; dims]);
+    let mut round = 0;
+    loop {
+        let pts: Vec<Vec<f64>> = (0..samples)
+            .map(|_| {
+                (0..dims)
+                    .map(|k| lo[k] + (hi[k] - lo[k]) * rng.random::<f64>())
+                    .collect()
+            })
+            .collect();
+        let logw: Vec<f64> = pts
+            .iter()
+            .map(|u| -0.5 * (misfit(u) / noise).powi(2))
+            .collect();
+        let top = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let w: Vec<f64> = logw.iter().map(|l| (l - top).exp()).collect();
+        let sw: f64 = w.iter().sum();
+        let ess = sw * sw / w.iter().map(|v| v * v).sum::<f64>();
+        let mean: Vec<f64> = (0..dims)
+            .map(|k| pts.iter().zip(&w).map(|(p, w)| p[k] * w).sum::<f64>() / sw)
+            .collect();
+        let cov = |a: usize, b: usize| {
+            pts.iter()
+                .zip(&w)
+                .map(|(p, w)| (p[a] - mean[a]) * (p[b] - mean[b]) * w)
+                .sum::<f64>()
+                / sw
+        };
+        if ess < 200.0 && round < 4 {
+            round += 1;
+            for k in 0..dims {
+                let (a, b) = pts
+                    .iter()
+                    .zip(&w)
+                    .filter(|(_, w)| **w > 1e-6)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (p, _)| {
+                        (a.min(p[k]), b.max(p[k]))
+                    });
+                let sd = cov(k, k).sqrt().max(1e-4);
+                lo[k] = (a - 4.0 * sd).max(lo[k]);
+                hi[k] = (b + 4.0 * sd).min(hi[k]);
+            }
+            continue;
+        }
+        let marginals = (0..dims)
+            .map(|k| {
+                let mut idx: Vec<usize> = (0..samples).collect();
+                idx.sort_by(|&a, &b| pts[a][k].total_cmp(&pts[b][k]));
+                let q = |p: f64| {
+                    let mut acc = 0.0;
+                    for &i in &idx {
+                        acc += w[i] / sw;
+                        if acc >= p {
+                            return pts[i][k];
+                        }
+                    }
+                    hi[k]
+                };
+                Marginal {
+                    mean_unit: mean[k],
+                    sd_unit: cov(k, k).sqrt(),
+                    range95_unit: (q(0.025), q(0.975)),
+                }
+            })
+            .collect();
+        let corr = (0..dims)
+            .map(|a| {
+                (0..dims)
+                    .map(|b| cov(a, b) / (cov(a, a) * cov(b, b)).sqrt().max(1e-300))
+                    .collect()
+            })
+            .collect();
+        return (marginals, corr, ess);
+    }
+}
+
+/// Whether the data constrain a parameter: its posterior sd in the unit cube is below 0.2 (a
+/// uniform over the bounds has 0.289).
+pub fn is_identifiable(m: &Marginal) -> bool {
+    m.sd_unit < 0.2
+}

@@ -1,0 +1,156 @@
+//! `cemdem calibrate <campaign.toml> --out <dir> [--resume] [--fresh] [--direct-nelder-mead]`.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::calibrate::campaign::Campaign;
+use crate::calibrate::database::Database;
+use crate::calibrate::direct::direct_nelder_mead;
+use crate::calibrate::outputs::write_outputs;
+use crate::calibrate::{CalibrateOptions, run_campaign};
+use crate::error::{Error, InputError};
+use crate::io::output::write_file_atomic;
+
+/// Arguments of `cemdem calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Campaign file (`calibrations/<name>.toml`).
+    pub campaign: PathBuf,
+    /// Output folder; the run database `evaluations.jsonl` lives there and is reused by a
+    /// rerun.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue an interrupted calibration (the run database must exist).
+    #[arg(long)]
+    pub resume: bool,
+    /// Start afresh: move an existing run database aside.
+    #[arg(long, conflicts_with = "resume")]
+    pub fresh: bool,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Stage-1 target misfit (relative RMS) for the DEM-runs-to-target count.
+    #[arg(long, default_value_t = 0.05)]
+    pub target: f64,
+    /// Stage-2 target misfit.
+    #[arg(long, default_value_t = 0.3)]
+    pub fatigue_target: f64,
+    /// Benchmark: also run Nelder–Mead directly on the DEM (stage 1, same budget) and write
+    /// `direct_nelder_mead.json`.
+    #[arg(long)]
+    pub direct_nelder_mead: bool,
+}
+
+/// Executes `cemdem calibrate`.
+pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
+    let campaign = Campaign::load(&a.campaign)?;
+    if a.resume && !a.out.join("evaluations.jsonl").exists() {
+        return Err(InputError {
+            file: "command line".into(),
+            line: None,
+            field: "--resume".into(),
+            value: a.out.display().to_string(),
+            allowed: "an output folder holding evaluations.jsonl from an earlier run".into(),
+        }
+        .into());
+    }
+    for (name, v) in [
+        ("--target", a.target),
+        ("--fatigue-target", a.fatigue_target),
+    ] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(InputError {
+                file: "command line".into(),
+                line: None,
+                field: name.into(),
+                value: v.to_string(),
+                allowed: "a misfit > 0".into(),
+            }
+            .into());
+        }
+    }
+    let bar: Mutex<Option<(String, ProgressBar)>> = Mutex::new(None);
+    let progress = |stage: &str, done: usize, total: usize| {
+        let Ok(mut b) = bar.lock() else { return };
+        if b.as_ref().is_none_or(|(s, _)| s != stage) {
+            if let Some((_, old)) = b.take() {
+                old.finish();
+            }
+            let pb = ProgressBar::new(total as u64);
+            pb.set_style(
+                ProgressStyle::with_template("{msg:22} [{bar:30}] {pos}/{len} points, ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            pb.set_message(stage.to_string());
+            *b = Some((stage.to_string(), pb));
+        }
+        if let Some((_, pb)) = b.as_ref() {
+            pb.set_length(total as u64);
+            pb.set_position(done as u64);
+        }
+    };
+    let opts = CalibrateOptions {
+        fresh: a.fresh,
+        targets: (a.target, a.fatigue_target),
+    };
+    let out = a.out.clone();
+    crate::cli::with_threads(a.threads, || -> Result<(), Error> {
+        let run = run_campaign(&campaign, &out, &opts, &progress)?;
+        if let Ok(mut b) = bar.lock()
+            && let Some((_, pb)) = b.take()
+        {
+            pb.finish();
+        }
+        let files = write_outputs(&run, &campaign, &out)?;
+        let s = &run.summary;
+        println!(
+            "calibrated {}: {} DEM runs ({} reused from the run database), {:.1} s",
+            s.campaign, s.dem_evaluations, s.dem_evaluations_reused, s.wall_s
+        );
+        for st in std::iter::once(&s.monotonic).chain(s.fatigue.as_ref()) {
+            for p in &st.parameters {
+                println!(
+                    "  {:<22} {:>12.5e}  95 % {:.4e}–{:.4e}{}{}",
+                    p.name,
+                    p.value,
+                    p.range95.0,
+                    p.range95.1,
+                    if p.identifiable { "" } else { "  NOT IDENTIFIABLE from these data" },
+                    p.true_value
+                        .map(|t| format!("  (true {t:.4e}, error {:+.1} %)", 100.0 * (p.value - t) / t))
+                        .unwrap_or_default()
+                );
+            }
+            println!(
+                "  misfit {:.4} (calibration packings), {:.4} (fresh packings); surrogate Q² {:.3}",
+                st.misfit_calibration_packings.unwrap_or(f64::NAN),
+                st.misfit_fresh_packings.unwrap_or(f64::NAN),
+                st.surrogate_q2
+            );
+        }
+        if a.direct_nelder_mead {
+            let budget = s.monotonic.points;
+            let db = Database::open(&out, false)?;
+            let d = direct_nelder_mead(&campaign, &db, budget, a.target)?;
+            let json = serde_json::to_string_pretty(&d).map_err(|e| Error::Other(e.to_string()))?;
+            write_file_atomic(&out.join("direct_nelder_mead.json"), json.as_bytes())?;
+            let show = |v: Option<usize>| v.map_or(format!("not within {budget} points"), |n| format!("{n} DEM runs"));
+            println!(
+                "direct Nelder–Mead: best misfit {:.4} in {} DEM runs; target {} reached after {} (surrogate: {})",
+                d.best_misfit,
+                d.dem_runs,
+                a.target,
+                show(d.dem_runs_to_target),
+                show(s.monotonic.dem_runs_to_target)
+            );
+        }
+        for f in files {
+            println!("wrote {}", f.display());
+        }
+        Ok(())
+    })
+    .map_err(Error::Other)?
+}

@@ -1,0 +1,220 @@
+//! Figures of a calibration: data against the calibrated model, misfit against DEM
+//! evaluations, and parameter traces.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::plot_err;
+use crate::error::Result;
+
+/// One series of points.
+pub struct Series {
+    /// Legend text (empty: no legend entry).
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Colour index into the palette.
+    pub colour: usize,
+    /// Draw as a line (else as markers).
+    pub line: bool,
+    /// Hollow markers (runouts).
+    pub hollow: bool,
+}
+
+fn colour(k: usize) -> RGBColor {
+    const P: [RGBColor; 6] = [
+        RGBColor(150, 150, 150),
+        RGBColor(0, 0, 0),
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+    ];
+    P[k % P.len()]
+}
+
+/// An x–y figure of several series, with optional log axes.
+pub fn write_xy_svg(
+    path: &Path,
+    title: &str,
+    (x_desc, y_desc): (&str, &str),
+    (log_x, log_y): (bool, bool),
+    series: &[Series],
+) -> Result<()> {
+    let all: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    let range = |v: &mut dyn Iterator<Item = f64>, log: bool| {
+        let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+        for x in v {
+            if !log || x > 0.0 {
+                a = a.min(x);
+                b = b.max(x);
+            }
+        }
+        if !a.is_finite() {
+            return (if log { 1.0 } else { 0.0 }, 1.0);
+        }
+        if log {
+            (a / 1.5, b * 1.5)
+        } else {
+            let pad = 0.06 * (b - a).max(1e-12);
+            ((a - pad).min(if a >= 0.0 { 0.0 } else { a - pad }), b + pad)
+        }
+    };
+    let (x0, x1) = range(&mut all.iter().map(|p| p.0), log_x);
+    let (y0, y1) = range(&mut all.iter().map(|p| p.1), log_y);
+    let root = SVGBackend::new(path, (820, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let builder = |root| {
+        let mut b = ChartBuilder::on(root);
+        b.caption(title, ("sans-serif", 18))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(70);
+        b
+    };
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc(y_desc)
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(plot_err)?;
+            for s in series {
+                let c = colour(s.colour);
+                let pts: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| (!log_x || p.0 > 0.0) && (!log_y || p.1 > 0.0))
+                    .collect();
+                let drawn = if s.line {
+                    chart
+                        .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                        .map_err(plot_err)?
+                } else {
+                    let style = if s.hollow {
+                        c.stroke_width(2)
+                    } else {
+                        c.filled()
+                    };
+                    chart
+                        .draw_series(pts.into_iter().map(move |p| Circle::new(p, 4, style)))
+                        .map_err(plot_err)?
+                };
+                if !s.label.is_empty() {
+                    let line = s.line;
+                    drawn.label(s.label.clone()).legend(move |(x, y)| {
+                        if line {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                                .into_dyn()
+                        } else {
+                            Circle::new((x + 10, y), 4, c.filled()).into_dyn()
+                        }
+                    });
+                }
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(plot_err)?;
+        }};
+    }
+    match (log_x, log_y) {
+        (false, false) => draw!(
+            builder(&root)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(plot_err)?
+        ),
+        (true, false) => draw!(
+            builder(&root)
+                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                .map_err(plot_err)?
+        ),
+        (false, true) => draw!(
+            builder(&root)
+                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .map_err(plot_err)?
+        ),
+        (true, true) => draw!(
+            builder(&root)
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(plot_err)?
+        ),
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Misfit against DEM evaluation, with the running best and the target.
+pub fn write_convergence_svg(
+    path: &Path,
+    title: &str,
+    misfits: &[(f64, Option<f64>)],
+    target: f64,
+    extra: &[Series],
+) -> Result<()> {
+    let pts: Vec<(f64, f64)> = misfits
+        .iter()
+        .filter_map(|(x, m)| m.map(|m| (*x, m)))
+        .collect();
+    let mut best = f64::INFINITY;
+    let running: Vec<(f64, f64)> = pts
+        .iter()
+        .map(|&(x, m)| {
+            best = best.min(m);
+            (x, best)
+        })
+        .collect();
+    let xmax = misfits.last().map_or(1.0, |p| p.0);
+    let mut series = vec![
+        Series {
+            label: "evaluated point".into(),
+            points: pts,
+            colour: 2,
+            line: false,
+            hollow: false,
+        },
+        Series {
+            label: "best so far".into(),
+            points: running,
+            colour: 3,
+            line: true,
+            hollow: false,
+        },
+        Series {
+            label: format!("target {target}"),
+            points: vec![(1.0, target), (xmax, target)],
+            colour: 0,
+            line: true,
+            hollow: false,
+        },
+    ];
+    for s in extra {
+        series.push(Series {
+            label: s.label.clone(),
+            points: s.points.clone(),
+            colour: s.colour,
+            line: s.line,
+            hollow: s.hollow,
+        });
+    }
+    write_xy_svg(
+        path,
+        title,
+        ("DEM runs so far", "misfit (log)"),
+        (false, true),
+        &series,
+    )
+}
