@@ -116,7 +116,8 @@ pub struct StageSummary {
     pub dem_runs_to_target: Option<usize>,
     /// The target misfit.
     pub target_misfit: f64,
-    /// Points whose DEM runs all failed (left out of the fit).
+    /// Points without a misfit, left out of the fit: infeasible (no DEM run) or every DEM
+    /// run failed.
     pub failed_points: usize,
 }
 
