@@ -16,6 +16,7 @@
 
 pub mod calibrate;
 pub mod cli;
+pub mod design;
 pub mod ensemble;
 pub mod error;
 pub mod io;

@@ -1,6 +1,6 @@
 //! The `cemdem` command line.
 
-use cemdem::cli::{Cli, Command, bench, calibrate, ensemble, run, sn, study, twin};
+use cemdem::cli::{Cli, Command, bench, calibrate, design, ensemble, run, sn, study, twin};
 use clap::Parser;
 
 fn main() {
@@ -13,6 +13,8 @@ fn main() {
         Command::Ensemble(a) => ensemble::execute(a),
         Command::Calibrate(a) => calibrate::execute(a),
         Command::Twin(a) => twin::execute(a),
+        Command::Design(a) => design::execute(a),
+        Command::Report(a) => design::execute_report(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

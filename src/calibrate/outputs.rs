@@ -317,6 +317,14 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     Ok(files)
 }
 
+fn short(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Convergence and parameter-trace figures of one stage.
 fn stage_figures(
     out: &Path,
@@ -348,7 +356,14 @@ fn stage_figures(
         .iter()
         .enumerate()
         .map(|(k, p)| Series {
-            label: format!("{} ({}–{}, {:?})", p.name, p.lower, p.upper, p.scale).to_lowercase(),
+            label: format!(
+                "{} ({}–{}, {:?})",
+                p.name,
+                short(p.lower),
+                short(p.upper),
+                p.scale
+            )
+            .to_lowercase(),
             points: s
                 .evaluations
                 .iter()

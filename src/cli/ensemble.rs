@@ -160,6 +160,10 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
             }
         }
     }
+    crate::report::bundle::write_index(
+        &a.out,
+        &format!("cemdem ensemble — {}", a.scene.display()),
+    )?;
     println!(
         "{} member runs in {:.1} s → {}",
         members.len(),

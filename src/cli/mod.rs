@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod design;
 pub mod ensemble;
 pub mod run;
 pub mod sn;
@@ -33,6 +34,10 @@ pub enum Command {
     Study(study::StudyArgs),
     /// Fit contact and Paris-law parameters to lab data (a campaign file).
     Calibrate(calibrate::CalibrateArgs),
+    /// Austroads-style design-parameter table from ensemble or calibration outputs.
+    Design(design::DesignArgs),
+    /// Write index.html linking every figure of an output folder.
+    Report(design::ReportArgs),
     /// Generate twin lab data (labelled as generated) at stated parameters.
     Twin(twin::TwinArgs),
     /// Run many independently packed specimens and the statistics of their scatter.

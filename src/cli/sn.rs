@@ -97,5 +97,6 @@ pub fn execute(a: &SnArgs) -> Result<(), Error> {
         &format!("S–N curve — {name}, seed {}", scene.file.specimen.seed),
     )?;
     dir.commit()?;
+    crate::report::bundle::write_index(&a.out, "cemdem sn — figures")?;
     Ok(())
 }

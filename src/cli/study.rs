@@ -227,6 +227,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         &a.scene.display().to_string(),
     )?;
     dir.commit()?;
+    crate::report::bundle::write_index(&a.out, "cemdem study — figures")?;
     Ok(())
 }
 

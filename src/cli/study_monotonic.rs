@@ -136,6 +136,7 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
         r.wall_s,
     )?;
     dir.commit()?;
+    crate::report::bundle::write_index(&a.out, "cemdem study — figures")?;
     Ok(())
 }
 

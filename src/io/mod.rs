@@ -4,3 +4,4 @@ pub mod fidelity;
 pub mod lab_data;
 pub mod output;
 pub mod scene;
+pub mod vtk;

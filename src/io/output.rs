@@ -140,6 +140,11 @@ impl OutputDir {
         self.partial.join(name)
     }
 
+    /// The directory being written (before the commit).
+    pub fn path(&self) -> &Path {
+        &self.partial
+    }
+
     /// Replaces `target` with the finished directory.
     pub fn commit(mut self) -> Result<PathBuf> {
         if self.target.exists() {

@@ -284,6 +284,13 @@ pub struct OutputsSection {
     /// `cracks.svg` (beam with broken bonds).
     #[serde(default = "yes")]
     pub cracks_svg: bool,
+    /// VTK files of the beam (`beam_<step>.vtk`: discs with radius, velocity and damage,
+    /// bonds with D and failure mode), readable by ParaView. Monotonic tests only.
+    #[serde(default)]
+    pub vtk: bool,
+    /// With `vtk`: also every this many steps (0: only the last step).
+    #[serde(default)]
+    pub vtk_every_steps: u64,
 }
 
 fn yes() -> bool {
@@ -296,6 +303,8 @@ impl Default for OutputsSection {
             curve: true,
             report_svg: true,
             cracks_svg: true,
+            vtk: false,
+            vtk_every_steps: 0,
         }
     }
 }

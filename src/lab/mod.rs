@@ -96,6 +96,12 @@ pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
             stop_load_ratio: t.stop_load_ratio,
             max_deflection: t.max_deflection_mm * 1e-3,
             record_every: scene.file.numerics.record_every,
+            snapshot_every: if scene.file.outputs.vtk {
+                scene.file.outputs.vtk_every_steps
+            } else {
+                0
+            },
+            snapshot_last: scene.file.outputs.vtk,
         },
         TestSection::Cyclic(t) => MonotonicProgram {
             roller_speed: t.ultimate_roller_speed_mm_s * 1e-3,
@@ -103,6 +109,8 @@ pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
             stop_load_ratio: 0.9,
             max_deflection: 0.2 * scene.file.specimen.depth_mm * 1e-3,
             record_every: scene.file.numerics.record_every,
+            snapshot_every: 0,
+            snapshot_last: false,
         },
     }
 }

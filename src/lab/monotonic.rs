@@ -22,6 +22,10 @@ pub struct MonotonicProgram {
     pub max_deflection: f64,
     /// Record every this many steps.
     pub record_every: u64,
+    /// Capture the beam state for VTK every this many steps (0: never) ...
+    pub snapshot_every: u64,
+    /// ... and at the last step.
+    pub snapshot_last: bool,
 }
 
 /// One recorded point of the load–deflection curve.
@@ -67,6 +71,9 @@ pub struct MonotonicResult {
     pub steps: u64,
     /// Why the test stopped.
     pub stop_reason: StopReason,
+    /// Beam states captured for VTK (empty unless the program asks for them).
+    #[serde(skip)]
+    pub snapshots: Vec<crate::io::vtk::Snapshot>,
 }
 
 /// Runs the test. `progress` receives the fraction of the deflection budget used.
@@ -87,6 +94,7 @@ pub fn run_monotonic<L: BondLaw>(
     let mut last_travel = 0.0;
     let mut travel = 0.0;
     let stop_reason;
+    let mut snapshots = Vec::new();
     loop {
         let t = s.step_count as f64 * dt;
         let v = prog.roller_speed
@@ -99,6 +107,9 @@ pub fn run_monotonic<L: BondLaw>(
         s.rollers[3].vy = -v;
         s.step();
         travel += v * dt;
+        if prog.snapshot_every > 0 && s.step_count.is_multiple_of(prog.snapshot_every) {
+            snapshots.push(crate::io::vtk::Snapshot::capture(s));
+        }
         if !s.step_count.is_multiple_of(prog.record_every) {
             if s.step_count > max_steps {
                 stop_reason = StopReason::MaxDeflection;
@@ -148,6 +159,9 @@ pub fn run_monotonic<L: BondLaw>(
             break;
         }
     }
+    if prog.snapshot_last && snapshots.last().is_none_or(|l| l.step != s.step_count) {
+        snapshots.push(crate::io::vtk::Snapshot::capture(s));
+    }
     let dims = rig.dims();
     let pk = curve.get(peak_index).copied().unwrap_or(CurvePoint {
         step: 0,
@@ -178,5 +192,6 @@ pub fn run_monotonic<L: BondLaw>(
         stop_reason,
         curve,
         peak_index,
+        snapshots,
     })
 }

@@ -62,7 +62,13 @@ pub fn write_xy_svg(
             (a / 1.5, b * 1.5)
         } else {
             let pad = 0.06 * (b - a).max(1e-12);
-            ((a - pad).min(if a >= 0.0 { 0.0 } else { a - pad }), b + pad)
+            // Start at zero unless the data sit in a narrow band far from it (stress ratios).
+            let lo = if a > 0.0 && a > 0.3 * b {
+                a - pad
+            } else {
+                (a - pad).min(0.0)
+            };
+            (lo, b + pad)
         }
     };
     let (x0, x1) = range(&mut all.iter().map(|p| p.0), log_x);

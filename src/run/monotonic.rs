@@ -128,6 +128,9 @@ pub fn write_monotonic_outputs(run: &MonotonicRun, scene: &Scene, out: &Path) ->
         );
         write_stress_strain_svg(&dir.file("report.svg"), &run.result, &dims, &title)?;
     }
+    if o.vtk {
+        crate::io::vtk::write_snapshots(dir.path(), &run.result.snapshots)?;
+    }
     if let Some(pic) = &run.picture {
         let title = format!(
             "Cracks at the end of the test — {name}, seed {}: {} cracked, {} broken bonds",

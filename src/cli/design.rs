@@ -1,0 +1,79 @@
+//! `cemdem design <dir>… --out <dir> [--material NAME] [--reliability-factors FILE]` and
+//! `cemdem report <dir>`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::design::austroads::read_reliability_factors;
+use crate::design::{load_inputs, table};
+use crate::error::Error;
+
+/// Arguments of `cemdem design`.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// Output folders of `cemdem ensemble` (monotonic and/or cyclic) or `cemdem calibrate`;
+    /// earlier folders take precedence for what several give.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Material name for the table.
+    #[arg(long, default_value = "cemented material")]
+    pub material: String,
+    /// Reliability-factor table (`project_reliability_pct,rf`).
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/data/austroads/reliability_factors.csv"))]
+    pub reliability_factors: PathBuf,
+}
+
+/// Executes `cemdem design`.
+pub fn execute(a: &DesignArgs) -> Result<(), Error> {
+    let rf = read_reliability_factors(&a.reliability_factors)?;
+    let inputs = load_inputs(&a.inputs)?;
+    let t = table::build(&a.material, &inputs, &rf);
+    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
+    let files = table::write(&t, &a.out)?;
+    crate::report::bundle::write_index(&a.out, &format!("cemdem design — {}", a.material))?;
+    for r in &t.rows {
+        println!(
+            "  {:<58} {:>12.5} {:<10} {}",
+            r.quantity, r.value, r.unit, r.source
+        );
+    }
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// Arguments of `cemdem report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Output folder of any cemdem command.
+    pub dir: PathBuf,
+    /// Page title.
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+/// Executes `cemdem report`.
+pub fn execute_report(a: &ReportArgs) -> Result<(), Error> {
+    if !a.dir.is_dir() {
+        return Err(crate::error::InputError {
+            file: a.dir.display().to_string(),
+            line: None,
+            field: "dir".into(),
+            value: "not a folder".into(),
+            allowed: "an output folder of a cemdem command".into(),
+        }
+        .into());
+    }
+    let title = a
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("cemdem report — {}", a.dir.display()));
+    let (p, n) = crate::report::bundle::write_index(&a.dir, &title)?;
+    println!("wrote {} ({n} figures)", p.display());
+    Ok(())
+}
