@@ -27,6 +27,8 @@ type Progress = (
 /// What the direct search reached.
 #[derive(Debug, Clone, Serialize)]
 pub struct DirectOutcome {
+    /// Starting point (unit cube).
+    pub start: Vec<f64>,
     /// Parameter points evaluated (the budget).
     pub points: usize,
     /// DEM runs made.
@@ -43,13 +45,28 @@ pub struct DirectOutcome {
     pub best_params: Vec<(String, f64)>,
 }
 
-/// Runs Nelder–Mead from the centre of the bounds (initial simplex edge 0.25 of each range)
-/// until `budget` points have been evaluated.
+/// Starting points of the baseline: the centre of the bounds, then `n − 1` uniform points
+/// (seeded by the campaign seed), so the result does not hang on one start.
+pub fn starts(c: &Campaign, n: usize) -> Vec<Vec<f64>> {
+    use rand::{Rng, SeedableRng};
+    let d = c.file.monotonic.parameters.len();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.file.seed ^ 0xD1_EC7);
+    let mut v = vec![vec![0.5; d]];
+    for _ in 1..n.max(1) {
+        v.push((0..d).map(|_| rng.random::<f64>()).collect());
+    }
+    v
+}
+
+/// Runs Nelder–Mead from `start` (initial simplex edge 0.25 of each range, the start moved
+/// to at most 0.75 so the simplex begins inside the box) until `budget` points have been
+/// evaluated.
 pub fn direct_nelder_mead(
     c: &Campaign,
     db: &Database,
     budget: usize,
     target: f64,
+    start: &[f64],
 ) -> Result<DirectOutcome> {
     let m = &c.file.monotonic;
     let tgt = MonotonicTarget::new(&c.curves);
@@ -98,13 +115,14 @@ pub fn direct_nelder_mead(
             }
         }
     };
-    let x0 = vec![0.5; m.parameters.len()];
+    let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 0.75)).collect();
     minimise(&f, &x0, 0.25, 10 * budget as u64, 1e-12);
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);
     }
     let (misfits, dem_runs, to_target, best, best_params) = log.into_inner().unwrap_or_default();
     Ok(DirectOutcome {
+        start: x0,
         points: misfits.len(),
         dem_runs,
         dem_runs_to_target: to_target,

@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::calibrate::campaign::Campaign;
 use crate::calibrate::database::Database;
-use crate::calibrate::direct::direct_nelder_mead;
+use crate::calibrate::direct::{self, direct_nelder_mead};
 use crate::calibrate::outputs::write_outputs;
 use crate::calibrate::{CalibrateOptions, run_campaign};
 use crate::error::{Error, InputError};
@@ -42,6 +42,9 @@ pub struct CalibrateArgs {
     /// `direct_nelder_mead.json`.
     #[arg(long)]
     pub direct_nelder_mead: bool,
+    /// Benchmark: Nelder–Mead starts (the centre of the bounds, then seeded random points).
+    #[arg(long, default_value_t = 3)]
+    pub direct_starts: usize,
 }
 
 /// Executes `cemdem calibrate`.
@@ -135,18 +138,44 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
         if a.direct_nelder_mead {
             let budget = s.monotonic.points;
             let db = Database::open(&out, false)?;
-            let d = direct_nelder_mead(&campaign, &db, budget, a.target)?;
-            let json = serde_json::to_string_pretty(&d).map_err(|e| Error::Other(e.to_string()))?;
-            write_file_atomic(&out.join("direct_nelder_mead.json"), json.as_bytes())?;
-            let show = |v: Option<usize>| v.map_or(format!("not within {budget} points"), |n| format!("{n} DEM runs"));
+            let show = |v: Option<usize>| {
+                v.map_or(format!("not within {budget} points"), |n| format!("{n} DEM runs"))
+            };
+            let mut runs = Vec::new();
+            for start in direct::starts(&campaign, a.direct_starts) {
+                let d = direct_nelder_mead(&campaign, &db, budget, a.target, &start)?;
+                println!(
+                    "direct Nelder–Mead from {:?}: best misfit {:.4} in {} DEM runs; target {} after {}",
+                    d.start.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                    d.best_misfit,
+                    d.dem_runs,
+                    a.target,
+                    show(d.dem_runs_to_target)
+                );
+                runs.push(d);
+            }
+            let mut reach: Vec<usize> = runs
+                .iter()
+                .map(|d| d.dem_runs_to_target.unwrap_or(usize::MAX))
+                .collect();
+            reach.sort_unstable();
+            let median = reach[reach.len() / 2];
+            let median = (median != usize::MAX).then_some(median);
             println!(
-                "direct Nelder–Mead: best misfit {:.4} in {} DEM runs; target {} reached after {} (surrogate: {})",
-                d.best_misfit,
-                d.dem_runs,
-                a.target,
-                show(d.dem_runs_to_target),
+                "median over {} starts: target after {}; surrogate search: {}",
+                runs.len(),
+                show(median),
                 show(s.monotonic.dem_runs_to_target)
             );
+            let report = serde_json::json!({
+                "budget_points": budget,
+                "target_misfit": a.target,
+                "median_dem_runs_to_target": median,
+                "surrogate_dem_runs_to_target": s.monotonic.dem_runs_to_target,
+                "starts": runs,
+            });
+            let json = serde_json::to_string_pretty(&report).map_err(|e| Error::Other(e.to_string()))?;
+            write_file_atomic(&out.join("direct_nelder_mead.json"), json.as_bytes())?;
         }
         for f in files {
             println!("wrote {}", f.display());

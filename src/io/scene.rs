@@ -285,7 +285,8 @@ pub struct OutputsSection {
     #[serde(default = "yes")]
     pub cracks_svg: bool,
     /// VTK files of the beam (`beam_<step>.vtk`: discs with radius, velocity and damage,
-    /// bonds with D and failure mode), readable by ParaView. Monotonic tests only.
+    /// bonds with D and failure mode), readable by ParaView. Cyclic tests write the last
+    /// state only.
     #[serde(default)]
     pub vtk: bool,
     /// With `vtk`: also every this many steps (0: only the last step).

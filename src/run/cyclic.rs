@@ -75,6 +75,8 @@ pub struct CyclicRun {
     /// Rig geometry.
     pub rig: lab::Rig,
     picture: Option<BeamPicture>,
+    /// The beam at the end of the test, if the scene asked for VTK output.
+    pub snapshot: Option<crate::io::vtk::Snapshot>,
 }
 
 /// Runs a cyclic scene on the current rayon pool.
@@ -163,6 +165,11 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         result,
         rig,
         picture: pic,
+        snapshot: scene
+            .file
+            .outputs
+            .vtk
+            .then(|| crate::io::vtk::Snapshot::capture(&solver)),
     })
 }
 
@@ -222,6 +229,9 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
             run.summary.seed, run.summary.cycles_to_failure
         );
         write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
+    }
+    if let Some(snap) = &run.snapshot {
+        crate::io::vtk::write_snapshots(dir.path(), std::slice::from_ref(snap))?;
     }
     dir.commit()?;
     Ok(())
