@@ -12,8 +12,8 @@ use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, sn_misfit};
 use super::params::{Parameter, apply};
 use crate::error::Result;
 use crate::io::lab_data::{DegradationCurve, SnPoint};
-use crate::io::scene::{Scene, TestSection};
-use crate::run::{run_cyclic_scene, run_monotonic_scene};
+use crate::io::scene::Scene;
+use crate::run::run_monotonic_scene;
 
 /// What every evaluation of a stage shares.
 pub struct StageContext<'a> {
@@ -183,28 +183,15 @@ impl StageContext<'_> {
                 ultimate,
             } => {
                 let ratios = self.data.stress_ratios();
-                let jobs: Vec<(f64, u64)> = ratios
-                    .iter()
-                    .flat_map(|&r| seeds.iter().map(move |&s| (r, s)))
-                    .collect();
-                let runs: Vec<_> = jobs
-                    .par_iter()
-                    .map(|&(sr, s)| {
-                        let mut sc = scene.clone().with_seed(s);
-                        if let TestSection::Cyclic(t) = &mut sc.file.test {
-                            t.stress_ratio = sr;
-                            t.ultimate_load_n = ultimate.iter().find(|u| u.0 == s).map(|u| u.1);
-                        }
-                        run_cyclic_scene(&sc, &mut |_| {})
-                    })
-                    .collect();
+                let runs = crate::run::run_grid(&scene, &ratios, seeds, Some(ultimate));
+                let n_jobs = runs.len();
                 let mut lives = Vec::new();
-                for (r, (sr, s)) in runs.into_iter().zip(&jobs) {
+                for (sr, s, r) in runs {
                     match r {
                         Ok(run) => {
                             let e0 = run.result.initial_modulus;
                             lives.push(ModelLife {
-                                stress_ratio: *sr,
+                                stress_ratio: sr,
                                 cycles: run.summary.cycles_to_failure,
                                 runout: run.summary.runout,
                                 degradation: run
@@ -238,7 +225,7 @@ impl StageContext<'_> {
                 let curve = lives.iter().map(|l| (l.stress_ratio, l.cycles)).collect();
                 // A point with a failed run at some ratio is not comparable with the others.
                 let misfit = if failures.is_empty() { misfit } else { None };
-                (misfit, features, curve, jobs.len(), lives)
+                (misfit, features, curve, n_jobs, lives)
             }
         };
         let e = Evaluation {

@@ -12,7 +12,7 @@ use crate::calibrate::params;
 use crate::error::{Error, InputError};
 use crate::io::output::write_file_atomic;
 use crate::io::scene::{Scene, TestSection};
-use crate::run::{run_cyclic_scene, run_monotonic_scene};
+use crate::run::run_monotonic_scene;
 
 /// Arguments of `cemdem twin`.
 #[derive(Debug, Args)]
@@ -142,21 +142,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 if a.stress_ratios.is_empty() {
                     return Err(bad("--stress-ratios", "none".into(), "at least one stress ratio for a cyclic scene"));
                 }
-                let jobs: Vec<(f64, u64)> = a
-                    .stress_ratios
-                    .iter()
-                    .flat_map(|&r| a.seeds.iter().map(move |&s| (r, s)))
-                    .collect();
-                let runs: Vec<_> = jobs
-                    .par_iter()
-                    .map(|&(sr, s)| {
-                        let mut sc = scene.clone().with_seed(s);
-                        if let TestSection::Cyclic(t) = &mut sc.file.test {
-                            t.stress_ratio = sr;
-                        }
-                        (sr, s, run_cyclic_scene(&sc, &mut |_| {}))
-                    })
-                    .collect();
+                let runs = crate::run::run_grid(&scene, &a.stress_ratios, &a.seeds, None);
                 let mut sn = head("cyclic four-point bending (S–N)", None);
                 sn.push_str("# Columns after the runout flag are not part of the schema: beam = packing seed.\n");
                 // A run that fails numerically is reported and left out, never hidden.

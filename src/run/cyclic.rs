@@ -173,6 +173,34 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
     })
 }
 
+/// Runs a cyclic scene at every (stress ratio, packing seed) pair in parallel, in that
+/// order; `ultimate` gives a known P_ult per seed (else each run measures its own). Failed
+/// runs come back as errors, in place.
+pub fn run_grid(
+    scene: &Scene,
+    ratios: &[f64],
+    seeds: &[u64],
+    ultimate: Option<&[(u64, f64)]>,
+) -> Vec<(f64, u64, Result<CyclicRun>)> {
+    use rayon::prelude::*;
+    let jobs: Vec<(f64, u64)> = ratios
+        .iter()
+        .flat_map(|&r| seeds.iter().map(move |&s| (r, s)))
+        .collect();
+    jobs.par_iter()
+        .map(|&(sr, s)| {
+            let mut sc = scene.clone().with_seed(s);
+            if let TestSection::Cyclic(t) = &mut sc.file.test {
+                t.stress_ratio = sr;
+                if let Some(u) = ultimate {
+                    t.ultimate_load_n = u.iter().find(|u| u.0 == s).map(|u| u.1);
+                }
+            }
+            (sr, s, run_cyclic_scene(&sc, &mut |_| {}))
+        })
+        .collect()
+}
+
 /// P_ult of a cyclic scene's packing: the peak of a monotonic test on the same packing (a
 /// virtual twin), with its load/deflection chord stiffness (N/m). A calibration of fatigue
 /// parameters calls this once per packing and passes the value as `ultimate_load_n`.

@@ -4,5 +4,5 @@
 pub mod cyclic;
 pub mod monotonic;
 
-pub use cyclic::{CyclicRun, run_cyclic_scene, ultimate_load, write_cyclic_outputs};
+pub use cyclic::{CyclicRun, run_cyclic_scene, run_grid, ultimate_load, write_cyclic_outputs};
 pub use monotonic::{MonotonicRun, run_monotonic_scene, write_monotonic_outputs};
