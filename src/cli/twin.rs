@@ -117,9 +117,17 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 let runs: Vec<_> = a
                     .seeds
                     .par_iter()
-                    .map(|&s| run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {}).map(|r| (s, r)))
-                    .collect::<Result<_, _>>()?;
+                    .map(|&s| (s, run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {})))
+                    .collect();
                 for (s, r) in runs {
+                    // A packing or run that fails is reported and left out, never hidden.
+                    let r = match r {
+                        Ok(r) => r,
+                        Err(e) => {
+                            eprintln!("seed {s}: {e} (no beam_{s}.csv written)");
+                            continue;
+                        }
+                    };
                     let dims = r.rig.dims();
                     let mut t = head("monotonic four-point bending", Some(s));
                     t.push_str("flexural_strain,flexural_stress_mpa\n");
