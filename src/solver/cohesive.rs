@@ -78,6 +78,14 @@ pub fn update_bond(p: &CohesiveParams, kn: f64, u_n: f64, u_s: f64, st: &mut Bon
     plastic_return(p, kn, ks, e_n, e_s, st)
 }
 
+/// Elastic energy per unit area stored at elastic displacements (e_n, e_s) and damage D
+/// (closure is undamaged, like the stress law).
+#[cfg(test)]
+fn stored_energy(kn: f64, ks: f64, e_n: f64, e_s: f64, damage: f64) -> f64 {
+    let dn = if e_n > 0.0 { 1.0 - damage } else { 1.0 };
+    0.5 * kn * dn * e_n * e_n + 0.5 * (1.0 - damage) * ks * e_s * e_s
+}
+
 #[cold]
 #[inline(never)]
 fn plastic_return(
@@ -98,6 +106,16 @@ fn plastic_return(
     let c_kappa_n = ms.max(0.0) / p.softening_normal;
     let c_kappa = c_kappa_n + mt.abs() / p.softening_shear;
 
+    // Along the flow line the shear stress falls to zero at l_flip and then grows with the
+    // opposite sign, so the yield function decreases only up to there. The bracket search
+    // must not pass it: beyond, the shear stress of the "root" has flipped sign and grown,
+    // and (closed, with dilation) the normal spring is pressed ever harder, which creates
+    // energy. Found with strengths ≪ the contact stresses (reports/stability.md).
+    let l_flip = if mt != 0.0 && e_s / mt > 0.0 {
+        e_s / mt
+    } else {
+        f64::INFINITY
+    };
     let mut lambda = None;
     if e_n > 0.0 {
         // Open: F = (1 − D) F̄(σ̄, τ̄), the intact surface in effective stresses; D drops out.
@@ -109,7 +127,18 @@ fn plastic_return(
             let der = -kn * ms * p.tan_friction - ks * mt * tb / root;
             (val, der)
         };
-        let l = solve_decreasing(r, p.softening_normal.min(p.softening_shear));
+        // Along the flow line the shear stress falls to zero at l_flip and then grows with the
+        // opposite sign: F is decreasing only up to there (see l_flip below). If the trial is so far out that F is
+        // still positive at zero shear (near the apex of the surface, where a0 is small), no
+        // return along this line exists: return to the apex instead (shear released, then
+        // normal flow to the tension cut-off). Unbounded, the bracket search would run off to
+        // an astronomically large multiplier and create energy.
+        if l_flip.is_finite() && r(l_flip).0 > 0.0 {
+            if let Some(st_new) = apex_return(p, kn, ks, e_n, e_s, st) {
+                return st_new;
+            }
+        }
+        let l = solve_decreasing_below(r, p.softening_normal.min(p.softening_shear), l_flip);
         if e_n - l * ms >= 0.0 {
             lambda = Some(l);
         }
@@ -128,7 +157,13 @@ fn plastic_return(
                 - kn * ms * p.tan_friction;
             (val, der)
         };
-        solve_decreasing(r, p.softening_normal.min(p.softening_shear))
+        // Closed with σ ≤ 0 at zero shear, F(l_flip) ≤ 0: the root lies before l_flip.
+        let cap = if l_flip.is_finite() && r(l_flip).0 <= 0.0 {
+            l_flip
+        } else {
+            f64::INFINITY
+        };
+        solve_decreasing_below(r, p.softening_normal.min(p.softening_shear), cap)
     });
 
     st.plastic_normal += lambda * ms;
@@ -144,22 +179,58 @@ fn plastic_return(
     }
 }
 
+/// Return to the apex of the (open) yield surface: all trial shear strain becomes plastic
+/// slip, and plastic opening brings the effective normal stress to the tension cut-off
+/// σ̄ = (C0 − a0)/tanφ = σt0. Damage grows with both increments (§4.5 weights). `None` when
+/// there is no apex (tanφ = 0) or the trial is not beyond it.
+#[cold]
+fn apex_return(
+    p: &CohesiveParams,
+    kn: f64,
+    ks: f64,
+    e_n: f64,
+    e_s: f64,
+    st: &mut BondState,
+) -> Option<Stress> {
+    if p.tan_friction <= 0.0 {
+        return None;
+    }
+    let sigma_apex = (p.cohesion - p.a0) / p.tan_friction;
+    let dn = e_n - sigma_apex / kn;
+    if dn < 0.0 {
+        return None;
+    }
+    let ds = e_s;
+    st.plastic_normal += dn;
+    st.plastic_shear += ds;
+    st.kappa += dn / p.softening_normal + ds.abs() / p.softening_shear;
+    st.kappa_normal += dn / p.softening_normal;
+    st.damage = 1.0 - (-st.kappa).exp();
+    let (sigma, tau) = elastic_stress(kn, ks, e_n - dn, 0.0, st.damage);
+    Some(Stress {
+        sigma,
+        tau,
+        plastic: true,
+    })
+}
+
 /// Root of a function that is positive at 0 and decreasing towards its first root, by Newton's
-/// method safeguarded with a bracket (found by doubling from `scale`) and bisection.
-fn solve_decreasing(f: impl Fn(f64) -> (f64, f64), scale: f64) -> f64 {
+/// method safeguarded with a bracket (found by doubling from `scale`, never past `cap`, where
+/// `f` is known to be ≤ 0 when `cap` is finite) and bisection.
+fn solve_decreasing_below(f: impl Fn(f64) -> (f64, f64), scale: f64, cap: f64) -> f64 {
     let (f0, _) = f(0.0);
     if f0 <= 0.0 {
         return 0.0;
     }
     // Bracket [lo, hi] with f(lo) > 0 >= f(hi).
     let mut lo = 0.0;
-    let mut hi = scale.max(f64::MIN_POSITIVE) * 1e-6;
+    let mut hi = (scale.max(f64::MIN_POSITIVE) * 1e-6).min(cap);
     let mut guard = 0;
     while f(hi).0 > 0.0 {
         lo = hi;
-        hi *= 2.0;
+        hi = (hi * 2.0).min(cap);
         guard += 1;
-        if guard > 200 {
+        if guard > 200 || lo == cap {
             return hi;
         }
     }
@@ -465,6 +536,97 @@ mod tests {
             "{w_ext} vs {}",
             stored + w_diss
         );
+    }
+
+    #[test]
+    fn near_the_apex_the_return_stays_bounded_and_creates_no_energy() {
+        // C0 barely above σt0·tanφ: a0 ≈ 0, the surface is a cone with its apex at σt0, and
+        // the flow direction is almost pure shear for any shear. A trial far out in tension
+        // with a little shear has no return along the flow line (F > 0 where the shear
+        // stress reaches zero): the return goes to the apex.
+        let (e0, st0, phi) = (2.0e9, 1.0e5, 20f64.to_radians());
+        let p = CohesiveParams::new(
+            e0,
+            2.4,
+            st0,
+            st0 * phi.tan() * 1.001,
+            phi,
+            10f64.to_radians(),
+            2e-5,
+            2e-5,
+        )
+        .expect("valid");
+        let kn = 1e12;
+        let ks = kn * p.shear_to_normal;
+        let u_n = 3.0 * st0 / kn;
+        let u_s = 0.05 * st0 / ks;
+        let mut st = BondState::default();
+        let trial_energy = 0.5 * kn * u_n * u_n + 0.5 * ks * u_s * u_s;
+        let out = update_bond(&p, kn, u_n, u_s, &mut st);
+        assert!(out.plastic);
+        assert!(
+            st.plastic_normal.is_finite() && st.plastic_normal <= u_n,
+            "{st:?}"
+        );
+        assert!(
+            st.plastic_shear.abs() <= u_s.abs() * (1.0 + 1e-12),
+            "{st:?}"
+        );
+        assert!(p.yield_function(out.sigma, out.tau, st.damage) <= 1e-9 * st0);
+        let e_n = u_n - st.plastic_normal;
+        let e_s = u_s - st.plastic_shear;
+        let after =
+            0.5 * kn * (1.0 - st.damage) * e_n * e_n + 0.5 * ks * (1.0 - st.damage) * e_s * e_s;
+        assert!(
+            after <= trial_energy,
+            "stored energy grew: {after} > {trial_energy}"
+        );
+        // The returned state is at the cut-off: σ = (1 − D) σt0, no shear.
+        assert!((out.sigma / ((1.0 - st.damage) * st0) - 1.0).abs() < 1e-9);
+        assert_eq!(out.tau, 0.0);
+    }
+
+    #[test]
+    fn a_return_under_compression_never_creates_stored_energy() {
+        // Strength ≪ contact stress (σt0 × 10⁻³ of the seed paper): the trial is far outside
+        // the surface, closed in compression with a large shear. With dilation, the one-shot
+        // return would press the closed normal spring harder than the shear spring relaxes.
+        let s = params();
+        let p = CohesiveParams::new(
+            s.contact_modulus,
+            2.4,
+            s.tensile_strength * 1e-3,
+            s.cohesion * 1e-3,
+            20f64.to_radians(),
+            10f64.to_radians(),
+            s.softening_normal,
+            s.softening_shear,
+        )
+        .expect("valid");
+        let ks = KN * p.shear_to_normal;
+        // Without the bracket cap these returns stored 6.8, 6.0 and 5.9 J/m² against trial
+        // energies of 0.11, 0.38 and 0.43 J/m².
+        for (u_n, u_s) in [(-2e-7, 1.8e-6), (-2e-7, 3.4e-6), (-4e-7, 3.6e-6)] {
+            let mut st = BondState::default();
+            let trial = stored_energy(KN, ks, u_n, u_s, 0.0);
+            let out = update_bond(&p, KN, u_n, u_s, &mut st);
+            assert!(out.plastic);
+            let after = stored_energy(
+                KN,
+                ks,
+                u_n - st.plastic_normal,
+                u_s - st.plastic_shear,
+                st.damage,
+            );
+            assert!(
+                after <= trial,
+                "({u_n}, {u_s}): stored energy {after} > trial {trial}"
+            );
+            assert!(
+                p.yield_function(out.sigma, out.tau, st.damage)
+                    <= 1e-9 * p.tensile_strength.max(1.0)
+            );
+        }
     }
 
     #[test]
