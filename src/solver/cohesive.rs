@@ -133,10 +133,11 @@ fn plastic_return(
         // return along this line exists: return to the apex instead (shear released, then
         // normal flow to the tension cut-off). Unbounded, the bracket search would run off to
         // an astronomically large multiplier and create energy.
-        if l_flip.is_finite() && r(l_flip).0 > 0.0 {
-            if let Some(st_new) = apex_return(p, kn, ks, e_n, e_s, st) {
-                return st_new;
-            }
+        if l_flip.is_finite()
+            && r(l_flip).0 > 0.0
+            && let Some(st_new) = apex_return(p, kn, ks, e_n, e_s, st)
+        {
+            return st_new;
         }
         let l = solve_decreasing_below(r, p.softening_normal.min(p.softening_shear), l_flip);
         if e_n - l * ms >= 0.0 {
