@@ -3,7 +3,8 @@
 //! time, status), appended and synced as each point finishes.
 //!
 //! Every point has a key: a hash of the stage, the unit coordinates (exact bits), the
-//! packing seeds and the fidelity. The calibration is deterministic given its results, so a
+//! packing seeds, the fidelity and the model revision (`solver::MODEL_REVISION`, so results
+//! of an older model are not reused). The calibration is deterministic given its results, so a
 //! rerun (or `--resume` after a kill) asks for the same points in the same order and finds
 //! them here: nothing finished is lost or recomputed. A torn last line (a kill during the
 //! write) is ignored and that point is run again.

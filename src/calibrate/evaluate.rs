@@ -92,10 +92,11 @@ impl StageContext<'_> {
     }
 
     fn evaluate_one(&self, u: &[f64], seeds: &[u64], purpose: Purpose) -> Result<Evaluation> {
+        let revision = format!("model revision {}", crate::solver::MODEL_REVISION);
         let context = match &self.data {
-            StageData::Monotonic(_) => String::new(),
+            StageData::Monotonic(_) => revision,
             // Stage-2 results depend on the stage-1 material of the scene.
-            StageData::Fatigue { .. } => format!("{:?}", self.scene.file.material),
+            StageData::Fatigue { .. } => format!("{revision} {:?}", self.scene.file.material),
         };
         let k = key(self.stage, u, seeds, &self.fidelity, &context);
         if let Some(e) = self.db.get(&k) {

@@ -254,7 +254,11 @@ pub fn run_campaign(
         let fidelity = st
             .fidelity
             .map_or(fidelity.clone(), |p| format!("{p:?}").to_lowercase());
-        let material = format!("{:?}", scene.file.material);
+        let material = format!(
+            "model revision {} {:?}",
+            crate::solver::MODEL_REVISION,
+            scene.file.material
+        );
         let ult: Vec<(u64, f64)> = all_seeds
             .par_iter()
             .map(|&s| ultimate(&db, &scene, s, &fidelity, &material).map(|p| (s, p)))

@@ -92,11 +92,16 @@ pub fn member_path(out: &Path, index: usize, sr: Option<f64>) -> PathBuf {
     out.join("members").join(name)
 }
 
-/// FNV-1a fingerprint of the scene text (stable across runs and platforms).
+/// FNV-1a fingerprint of the scene text and the model revision (stable across runs and
+/// platforms).
 pub fn scene_key(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+    // The model revision is part of the key: members of an older model are not reused.
+    let rev = crate::solver::MODEL_REVISION.to_le_bytes();
+    text.bytes()
+        .chain(rev)
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        })
 }
 
 /// Runs the missing members of an ensemble (all of them unless `resume`), in parallel, writing

@@ -22,6 +22,11 @@ pub mod slabs;
 mod step;
 pub mod timestep;
 
+/// Revision of the model's numbers: raised whenever a change alters what a run computes, so
+/// that stored results (the calibration run database) are not reused across it.
+/// 2: the bond return mapping caps its multiplier where the shear stress reaches zero.
+pub const MODEL_REVISION: u32 = 2;
+
 pub use bonds::{Bond, BondStatus};
 pub use fatigue::{DamagePlasticFatigue, FatigueParams, FatigueState};
 pub use law::{BondLaw, DamagePlastic};
