@@ -112,6 +112,13 @@ pub fn build(material: &str, inputs: &Inputs, rf: &[Reliability]) -> DesignTable
             .iter()
             .map(|t| (t.stress_ratio, t.cycles))
             .collect();
+        let n_max = failures.iter().map(|t| t.cycles).fold(0.0, f64::max);
+        if !failures.is_empty() && n_max < 1e5 {
+            notes.push(format!(
+                "The values at 10⁵ cycles extrapolate the fitted lines beyond the longest tested \
+                 life ({n_max:.0} cycles); ASTM E739 treats a line as valid only inside the tested range."
+            ));
+        }
         if let Some(fit) = fit_stress_ratio_form(&sr_pts) {
             row("stress-ratio form SR = a − b·log10 N: a", fit.a, "–", &src);
             row("stress-ratio form: b", fit.b, "per decade", &src);

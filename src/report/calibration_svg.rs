@@ -34,6 +34,23 @@ fn colour(k: usize) -> RGBColor {
     P[k % P.len()]
 }
 
+/// Compact tick label: up to 4 significant digits, scientific outside 10⁻³–10⁵.
+fn tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if v.abs() < 1e-3 || v.abs() >= 1e5 {
+        return format!("{v:.2e}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    let t = format!("{v:.digits$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
 /// An x–y figure of several series, with optional log axes.
 pub fn write_xy_svg(
     path: &Path,
@@ -88,6 +105,8 @@ pub fn write_xy_svg(
             let mut chart = $chart;
             chart
                 .configure_mesh()
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .x_desc(x_desc)
                 .y_desc(y_desc)
                 .label_style(("sans-serif", 13))
