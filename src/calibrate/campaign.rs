@@ -169,22 +169,8 @@ impl Campaign {
             value: format!("unreadable ({e})"),
             allowed: "a readable TOML campaign file".into(),
         })?;
-        let file: CampaignFile = toml::from_str(&text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            InputError {
-                file: name.clone(),
-                line,
-                field: e
-                    .span()
-                    .map(|s| text[s].trim().to_string())
-                    .filter(|s| !s.is_empty())
-                    .unwrap_or_else(|| "campaign".into()),
-                value: "as written".into(),
-                allowed: e.message().trim().to_string(),
-            }
-        })?;
+        let file: CampaignFile = toml::from_str(&text)
+            .map_err(|e| crate::io::scene::toml_error(&e, &text, &name, "campaign"))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let m = &file.monotonic;
         check_stage(&name, &text, "monotonic", &m.parameters, false)?;

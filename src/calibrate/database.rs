@@ -19,10 +19,11 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 /// Why a point was evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Purpose {
     /// Initial space-filling design.
+    #[default]
     Design,
     /// Expected-improvement infill.
     Infill,
@@ -35,7 +36,7 @@ pub enum Purpose {
 }
 
 /// One evaluated parameter point.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Evaluation {
     /// Database key (see the module docs).
     pub key: String,
@@ -132,16 +133,6 @@ impl Database {
             file: Mutex::new(file),
             reused: Default::default(),
         })
-    }
-
-    /// Records loaded from disk.
-    pub fn len(&self) -> usize {
-        self.by_key.len()
-    }
-
-    /// True if nothing was on disk.
-    pub fn is_empty(&self) -> bool {
-        self.by_key.is_empty()
     }
 
     /// A stored evaluation.

@@ -14,16 +14,6 @@ use super::nm::minimise;
 use super::{calibration_seeds, fidelity_label};
 use crate::error::Result;
 
-/// Running record of the search: misfits, DEM runs, runs to target, best misfit, best
-/// parameters.
-type Progress = (
-    Vec<Option<f64>>,
-    usize,
-    Option<usize>,
-    f64,
-    Vec<(String, f64)>,
-);
-
 /// What the direct search reached.
 #[derive(Debug, Clone, Serialize)]
 pub struct DirectOutcome {
@@ -79,7 +69,18 @@ pub fn direct_nelder_mead(
         db,
         data: StageData::Monotonic(&tgt),
     };
-    let log: Mutex<Progress> = Mutex::new((vec![], 0, None, f64::INFINITY, vec![]));
+    let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 0.75)).collect();
+    // The outcome is filled in as the search runs.
+    let log = Mutex::new(DirectOutcome {
+        start: x0.clone(),
+        points: 0,
+        dem_runs: 0,
+        dem_runs_to_target: None,
+        target_misfit: target,
+        best_misfit: f64::INFINITY,
+        misfits: vec![],
+        best_params: vec![],
+    });
     let failure: Mutex<Option<crate::error::Error>> = Mutex::new(None);
     let f = |u: &[f64]| -> f64 {
         let inside: Vec<f64> = u.iter().map(|v| v.clamp(0.0, 1.0)).collect();
@@ -87,48 +88,41 @@ pub fn direct_nelder_mead(
         let Ok(mut l) = log.lock() else {
             return f64::MAX;
         };
-        if l.0.len() >= budget {
+        if l.misfits.len() >= budget {
             return f64::MAX;
         }
         match ctx.evaluate(&[inside], &seeds, Purpose::Direct) {
             Ok(mut v) => {
                 let e = v.remove(0);
-                l.1 += e.dem_runs;
+                l.dem_runs += e.dem_runs;
                 if let Some(mis) = e.misfit {
-                    if mis <= target && l.2.is_none() {
-                        l.2 = Some(l.1);
+                    if mis <= target && l.dem_runs_to_target.is_none() {
+                        l.dem_runs_to_target = Some(l.dem_runs);
                     }
-                    if mis < l.3 {
-                        l.3 = mis;
-                        l.4 = e.params.clone();
+                    if mis < l.best_misfit {
+                        l.best_misfit = mis;
+                        l.best_params = e.params.clone();
                     }
                 }
-                l.0.push(e.misfit);
+                l.misfits.push(e.misfit);
                 e.misfit.map_or(1e3, |m| m + penalty)
             }
             Err(e) => {
                 if let Ok(mut s) = failure.lock() {
                     *s = Some(e);
                 }
-                l.0.push(None);
+                l.misfits.push(None);
                 f64::MAX
             }
         }
     };
-    let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 0.75)).collect();
     minimise(&f, &x0, 0.25, 10 * budget as u64, 1e-12);
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);
     }
-    let (misfits, dem_runs, to_target, best, best_params) = log.into_inner().unwrap_or_default();
-    Ok(DirectOutcome {
-        start: x0,
-        points: misfits.len(),
-        dem_runs,
-        dem_runs_to_target: to_target,
-        target_misfit: target,
-        best_misfit: best,
-        misfits,
-        best_params,
-    })
+    let mut out = log
+        .into_inner()
+        .map_err(|_| crate::error::Error::Other("direct search lock poisoned".into()))?;
+    out.points = out.misfits.len();
+    Ok(out)
 }

@@ -105,24 +105,19 @@ impl StageContext<'_> {
         let start = Instant::now();
         let mut file = self.scene.file.clone();
         let params = apply(&mut file, self.params, u);
-        if let Err(why) = self.feasible(u) {
+        let mut e = Evaluation {
+            key: k,
+            stage: self.stage.to_string(),
+            purpose,
+            unit: u.to_vec(),
+            params,
+            seeds: seeds.to_vec(),
+            fidelity: self.fidelity.clone(),
+            ..Default::default()
+        };
+        if let Err(why) = crate::io::scene::material_params(&file.material) {
             // Not a DEM failure: the point is outside the material's valid region.
-            let e = Evaluation {
-                key: k,
-                stage: self.stage.to_string(),
-                purpose,
-                unit: u.to_vec(),
-                params,
-                seeds: seeds.to_vec(),
-                fidelity: self.fidelity.clone(),
-                misfit: None,
-                dem_runs: 0,
-                failures: vec![format!("infeasible: {why}")],
-                features: vec![],
-                curve: vec![],
-                lives: vec![],
-                wall_s: 0.0,
-            };
+            e.failures = vec![format!("infeasible: {why}")];
             self.db.append(&e)?;
             return Ok(e);
         }
@@ -229,22 +224,13 @@ impl StageContext<'_> {
                 (misfit, features, curve, n_jobs, lives)
             }
         };
-        let e = Evaluation {
-            key: k,
-            stage: self.stage.to_string(),
-            purpose,
-            unit: u.to_vec(),
-            params,
-            seeds: seeds.to_vec(),
-            fidelity: self.fidelity.clone(),
-            misfit,
-            dem_runs,
-            failures,
-            features,
-            curve,
-            lives,
-            wall_s: start.elapsed().as_secs_f64(),
-        };
+        e.misfit = misfit;
+        e.dem_runs = dem_runs;
+        e.failures = failures;
+        e.features = features;
+        e.curve = curve;
+        e.lives = lives;
+        e.wall_s = start.elapsed().as_secs_f64();
         self.db.append(&e)?;
         Ok(e)
     }

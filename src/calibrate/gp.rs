@@ -168,16 +168,6 @@ impl Gp {
         })
     }
 
-    /// Number of training points.
-    pub fn len(&self) -> usize {
-        self.x.len()
-    }
-
-    /// True if there are no training points (never, for a fitted GP).
-    pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
-    }
-
     /// Predictive mean and standard deviation of the latent (noise-free) response at `u`.
     pub fn predict(&self, u: &[f64]) -> (f64, f64) {
         let n = self.x.len();

@@ -163,9 +163,16 @@ pub fn degradation_misfit(data: &[(f64, DegradationCurve)], model: &[ModelLife])
     let mut ss = 0.0;
     let mut n = 0;
     for (sr, curve) in data {
-        let runs: Vec<&ModelLife> = model
+        // Each run's record as (log10 cycle, ratio) columns, built once.
+        let runs: Vec<(Vec<f64>, Vec<f64>)> = model
             .iter()
             .filter(|m| (m.stress_ratio - sr).abs() < 1e-9 && !m.degradation.is_empty())
+            .map(|m| {
+                m.degradation
+                    .iter()
+                    .map(|p| (p.0.max(1.0).log10(), p.1))
+                    .unzip()
+            })
             .collect();
         if runs.is_empty() {
             continue;
@@ -173,15 +180,7 @@ pub fn degradation_misfit(data: &[(f64, DegradationCurve)], model: &[ModelLife])
         for (&c, &r) in curve.cycle.iter().zip(&curve.ratio) {
             let m: f64 = runs
                 .iter()
-                .map(|run| {
-                    let x: Vec<f64> = run
-                        .degradation
-                        .iter()
-                        .map(|p| p.0.max(1.0).log10())
-                        .collect();
-                    let y: Vec<f64> = run.degradation.iter().map(|p| p.1).collect();
-                    interpolate(&x, &y, c.max(1.0).log10())
-                })
+                .map(|(x, y)| interpolate(x, y, c.max(1.0).log10()))
                 .sum::<f64>()
                 / runs.len() as f64;
             ss += (m - r).powi(2);

@@ -362,18 +362,12 @@ fn ultimate(
     db.append(&Evaluation {
         key: k,
         stage: "ultimate_load".into(),
-        purpose: Purpose::Design,
-        unit: vec![],
-        params: vec![],
         seeds: vec![seed],
         fidelity: fidelity.into(),
-        misfit: None,
         dem_runs: 1,
-        failures: vec![],
         features: vec![("ultimate_load_n".into(), p)],
-        curve: vec![],
-        lives: vec![],
         wall_s: t.elapsed().as_secs_f64(),
+        ..Default::default()
     })?;
     Ok(p)
 }

@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use crate::error::InputError;
+use crate::io::lab_data::Table;
 
 /// Coefficient of the modulus term (με·MPa^0.804).
 pub const A: f64 = 113_000.0;
@@ -41,63 +42,34 @@ pub struct Reliability {
     pub rf: f64,
 }
 
-/// Reads the reliability-factor table (`project_reliability_pct,rf`, `#` comments).
+/// Reads the reliability-factor table (`project_reliability_pct,rf`, `#` comments), with the
+/// lab-data reader's checks and error messages.
 pub fn read_reliability_factors(path: &Path) -> Result<Vec<Reliability>, InputError> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError {
-        file: name.clone(),
-        line: None,
-        field: "file".into(),
-        value: format!("unreadable ({e})"),
-        allowed: "a readable CSV file".into(),
-    })?;
-    let mut rows = Vec::new();
-    let mut header = false;
-    for (k, raw) in text.lines().enumerate() {
-        let l = raw.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
+    const COLS: &str = "project_reliability_pct,rf";
+    let t = Table::read(path)?;
+    let pct = t.numbers("project_reliability_pct", COLS)?;
+    let rf = t.numbers("rf", COLS)?;
+    for (k, (&p, &r)) in pct.iter().zip(&rf).enumerate() {
+        if !(p > 0.0 && p < 100.0) {
+            return Err(t.error_at(
+                k,
+                "project_reliability_pct",
+                p.to_string(),
+                "a reliability in (0, 100) %",
+            ));
         }
-        if !header {
-            if l != "project_reliability_pct,rf" {
-                return Err(InputError {
-                    file: name.clone(),
-                    line: Some(k + 1),
-                    field: "header".into(),
-                    value: l.into(),
-                    allowed: "project_reliability_pct,rf".into(),
-                });
-            }
-            header = true;
-            continue;
+        if r <= 0.0 {
+            return Err(t.error_at(k, "rf", r.to_string(), "a reliability factor > 0"));
         }
-        let bad = |field: &str, v: &str| InputError {
-            file: name.clone(),
-            line: Some(k + 1),
-            field: field.into(),
-            value: v.into(),
-            allowed: "a positive number".into(),
-        };
-        let mut it = l.split(',');
-        let p = it.next().unwrap_or("");
-        let r = it.next().unwrap_or("");
-        let pv: f64 = p
-            .trim()
-            .parse()
-            .map_err(|_| bad("project_reliability_pct", p))?;
-        let rv: f64 = r.trim().parse().map_err(|_| bad("rf", r))?;
-        if !(pv > 0.0 && pv < 100.0) {
-            return Err(bad("project_reliability_pct", p));
-        }
-        if rv.is_nan() || rv <= 0.0 {
-            return Err(bad("rf", r));
-        }
-        rows.push(Reliability {
-            reliability_pct: pv,
-            rf: rv,
-        });
     }
-    Ok(rows)
+    Ok(pct
+        .into_iter()
+        .zip(rf)
+        .map(|(reliability_pct, rf)| Reliability {
+            reliability_pct,
+            rf,
+        })
+        .collect())
 }
 
 #[cfg(test)]

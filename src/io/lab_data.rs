@@ -61,15 +61,16 @@ pub struct SnPoint {
     pub runout: bool,
 }
 
-/// A table of string cells with the file line of each row.
-struct Table {
+/// A table of string cells with the file line of each row (the reader of every data CSV).
+pub(crate) struct Table {
     file: String,
     frame: DataFrame,
     lines: Vec<usize>,
 }
 
 impl Table {
-    fn read(path: &Path) -> Result<Self, InputError> {
+    /// Reads a CSV file (leading `#` comments allowed) as text cells.
+    pub(crate) fn read(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
         let err = |line: Option<usize>, field: &str, value: String, allowed: &str| InputError {
             file: file.clone(),
@@ -148,6 +149,23 @@ impl Table {
         }
     }
 
+    /// An input error at data row `row` of column `field`.
+    pub(crate) fn error_at(
+        &self,
+        row: usize,
+        field: &str,
+        value: String,
+        allowed: &str,
+    ) -> InputError {
+        InputError {
+            file: self.file.clone(),
+            line: self.lines.get(row).copied(),
+            field: field.into(),
+            value,
+            allowed: allowed.into(),
+        }
+    }
+
     fn header_line(&self) -> usize {
         self.lines.first().map_or(1, |l| l - 1)
     }
@@ -188,7 +206,7 @@ impl Table {
     }
 
     /// Non-negative finite numbers of a column.
-    fn numbers(&self, name: &str, expected: &str) -> Result<Vec<f64>, InputError> {
+    pub(crate) fn numbers(&self, name: &str, expected: &str) -> Result<Vec<f64>, InputError> {
         self.cells(name, expected)?
             .into_iter()
             .map(|(line, v)| {

@@ -334,6 +334,25 @@ pub struct SceneFile {
     pub fidelity: super::fidelity::FidelitySection,
 }
 
+/// A TOML parse error as an input error: the file, the line of the offending span, the key
+/// written there (or `what` if none) and the parser's message.
+pub fn toml_error(e: &toml::de::Error, text: &str, file: &str, what: &str) -> InputError {
+    let line = e
+        .span()
+        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+    let key = e
+        .span()
+        .map(|s| text[s].trim().to_string())
+        .unwrap_or_default();
+    InputError {
+        file: file.into(),
+        line,
+        field: if key.is_empty() { what.into() } else { key },
+        value: "as written".into(),
+        allowed: e.message().trim().to_string(),
+    }
+}
+
 /// A validated scene with the grading loaded.
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -362,22 +381,8 @@ impl Scene {
     /// Parses and validates scene text; `path` locates relative files and names errors.
     pub fn parse(text: &str, path: &Path) -> Result<Self, InputError> {
         let name = path.display().to_string();
-        let file: SceneFile = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let key = e
-                .span()
-                .map(|s| text[s.clone()].trim().to_string())
-                .unwrap_or_default();
-            InputError {
-                file: name.clone(),
-                line,
-                field: if key.is_empty() { "scene".into() } else { key },
-                value: "as written".into(),
-                allowed: e.message().trim().to_string(),
-            }
-        })?;
+        let file: SceneFile =
+            toml::from_str(text).map_err(|e| toml_error(&e, text, &name, "scene"))?;
         validate(&file, text, &name)?;
         let mut file = file;
         if let Some(p) = file.fidelity.preset {
