@@ -32,6 +32,8 @@ pub enum Knob {
     Damping,
     /// Smallest disc (filler) diameter in mm, by ensembles (monotonic scenes).
     Resolution,
+    /// Selective mass scaling: discs below this diameter (mm) get its mass (monotonic scenes).
+    MassFloor,
 }
 
 /// Arguments of `cemdem study`.
@@ -103,6 +105,7 @@ pub fn execute(a: &StudyArgs) -> Result<(), Error> {
         Knob::LoadingRate => MonotonicKnob::LoadingRate,
         Knob::Damping => MonotonicKnob::Damping,
         Knob::Resolution => MonotonicKnob::Resolution,
+        Knob::MassFloor => MonotonicKnob::MassFloor,
     };
     super::study_monotonic::execute(a, knob)
 }

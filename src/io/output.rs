@@ -51,6 +51,9 @@ pub struct MonotonicSummary {
     pub critical_time_step_s: f64,
     /// Density scaling factor applied (1 = none).
     pub density_scale: f64,
+    /// Mass added by selective mass scaling (`mass_floor_diameter_mm`), as a fraction of the
+    /// beam's mass (0 = none).
+    pub added_mass_fraction: f64,
     /// Kinetic / strain energy at the peak (quasi-static if ≪ 1).
     pub kinetic_to_strain_energy_at_peak: f64,
     /// Why the test stopped.

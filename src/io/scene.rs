@@ -237,6 +237,11 @@ pub struct NumericsSection {
     /// Uniform density scaling factor (1 = none), reported in the summary.
     #[serde(default = "one")]
     pub density_scale: f64,
+    /// Selective mass scaling (0 = none): discs smaller than this diameter get the mass of a
+    /// disc of this diameter, which lifts the time step the filler discs set. The added mass
+    /// is reported in the summary.
+    #[serde(default)]
+    pub mass_floor_diameter_mm: f64,
     /// Threads (0 = all cores).
     #[serde(default)]
     pub threads: usize,
@@ -264,6 +269,7 @@ impl Default for NumericsSection {
             time_step_factor: default_dt_factor(),
             damping: default_damping(),
             density_scale: 1.0,
+            mass_floor_diameter_mm: 0.0,
             threads: 0,
             record_every: default_record(),
             energy_balance: false,
@@ -701,6 +707,13 @@ fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
     c.open("numerics", "time_step_factor", n.time_step_factor, 0.0, inf)?;
     c.from("numerics", "damping", n.damping, 0.0, 1.0)?;
     c.open("numerics", "density_scale", n.density_scale, 0.0, inf)?;
+    c.from(
+        "numerics",
+        "mass_floor_diameter_mm",
+        n.mass_floor_diameter_mm,
+        0.0,
+        s.max_diameter_mm,
+    )?;
     if n.record_every == 0 {
         return Err(c.err("numerics", "record_every", "0".into(), "must be ≥ 1"));
     }

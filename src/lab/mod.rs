@@ -31,6 +31,8 @@ pub struct Prepared<L: BondLaw> {
     pub stats: SpecimenStats,
     /// Critical time step 2/ω_max (s) before the safety factor.
     pub critical_time_step: f64,
+    /// Mass added by selective mass scaling, as a fraction of the beam's mass (0 = none).
+    pub added_mass_fraction: f64,
 }
 
 /// Packs and bonds the scene's specimen, installs it in the four-point rig and sets the time
@@ -43,7 +45,8 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
     let density =
         f.material.bulk_density_kg_m3 / (1.0 - specimen.stats.porosity) * f.numerics.density_scale;
     let pk = &specimen.packing;
-    let particles = Particles::from_discs(&pk.x, &pk.y, &pk.r, density, thickness);
+    let mut particles = Particles::from_discs(&pk.x, &pk.y, &pk.r, density, thickness);
+    let added_mass = particles.floor_mass(0.5e-3 * f.numerics.mass_floor_diameter_mm);
     let numerics = scene_numerics(scene);
     let mut solver = Solver::new(law, particles, &specimen.bonds, numerics);
     let (span, loading_span, roller_radius) = f.test.rig_mm();
@@ -71,6 +74,7 @@ pub fn prepare<L: BondLaw>(scene: &Scene, law: L) -> Result<Prepared<L>> {
         gauges,
         stats: specimen.stats,
         critical_time_step: critical,
+        added_mass_fraction: added_mass,
     })
 }
 

@@ -59,6 +59,9 @@ pub struct CyclicSummary {
     pub steps: u64,
     /// Time step (s).
     pub time_step_s: f64,
+    /// Mass added by selective mass scaling (`mass_floor_diameter_mm`), as a fraction of the
+    /// beam's mass (0 = none).
+    pub added_mass_fraction: f64,
     /// Worker threads.
     pub threads: usize,
     /// Wall-clock time including the P_ult test (s).
@@ -109,6 +112,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         rig,
         gauges,
         stats,
+        added_mass_fraction,
         ..
     } = lab::prepare(scene, DamagePlasticFatigue { params, fatigue })?;
     // Load / roller-travel stiffness: the monotonic chord if measured, else beam theory
@@ -157,6 +161,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         broken_bonds: solver.broken_bonds(),
         steps: result.steps,
         time_step_s: solver.numerics.dt,
+        added_mass_fraction,
         threads: rayon::current_num_threads(),
         wall_s: start.elapsed().as_secs_f64(),
     };

@@ -37,6 +37,7 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         gauges,
         stats,
         critical_time_step,
+        added_mass_fraction,
     } = lab::prepare(scene, law)?;
     let program = lab::monotonic_program(scene);
     if scene.file.numerics.energy_balance {
@@ -69,6 +70,7 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         time_step_s: solver.numerics.dt,
         critical_time_step_s: critical_time_step,
         density_scale: scene.file.numerics.density_scale,
+        added_mass_fraction,
         kinetic_to_strain_energy_at_peak: result.kinetic_to_strain_at_peak,
         stop_reason: result.stop_reason,
         threads: rayon::current_num_threads(),

@@ -81,11 +81,56 @@ impl Particles {
         e
     }
 
+    /// Selective mass scaling: every disc smaller than `r_floor` (m) gets the mass of a disc of
+    /// radius `r_floor` at the same density, and the inertia m r² / 2 of that mass at its own
+    /// radius. In 2D a disc's own critical time step grows with its radius (bond stiffness is
+    /// nearly size-independent, mass ∝ r²), so this lifts the time step set by the filler
+    /// discs. Returns the mass added as a fraction of the total mass before scaling.
+    pub fn floor_mass(&mut self, r_floor: f64) -> f64 {
+        let total: f64 = self.mass.iter().sum();
+        let mut added = 0.0;
+        for k in 0..self.len() {
+            let r = self.radius[k];
+            if r < r_floor && r > 0.0 {
+                let m = self.mass[k] * (r_floor / r) * (r_floor / r);
+                added += m - self.mass[k];
+                self.mass[k] = m;
+                self.inertia[k] = 0.5 * m * r * r;
+                self.inv_mass[k] = 1.0 / m;
+                self.inv_inertia[k] = 1.0 / self.inertia[k];
+            }
+        }
+        if total > 0.0 { added / total } else { 0.0 }
+    }
+
     /// Multiplies every mass and inertia by `factor` (density scaling).
     pub fn scale_mass(&mut self, factor: f64) {
         self.mass.iter_mut().for_each(|m| *m *= factor);
         self.inertia.iter_mut().for_each(|i| *i *= factor);
         self.inv_mass = self.mass.iter().map(|m| 1.0 / m).collect();
         self.inv_inertia = self.inertia.iter().map(|i| 1.0 / i).collect();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mass_floor_raises_only_the_small_discs() {
+        let (r_small, r_big) = (0.5e-3, 2e-3);
+        let mut p =
+            Particles::from_discs(&[0.0, 1.0], &[0.0, 0.0], &[r_small, r_big], 2000.0, 0.05);
+        let (m0, m1) = (p.mass[0], p.mass[1]);
+        let added = p.floor_mass(1e-3);
+        assert!((p.mass[0] / m0 - 4.0).abs() < 1e-12);
+        assert_eq!(p.mass[1], m1);
+        assert!((p.inertia[0] - 0.5 * p.mass[0] * r_small * r_small).abs() < 1e-24);
+        assert!((p.inv_mass[0] * p.mass[0] - 1.0).abs() < 1e-12);
+        assert!((added - 3.0 * m0 / (m0 + m1)).abs() < 1e-12);
+        // Off: nothing changes.
+        let before = p.mass.clone();
+        assert_eq!(p.floor_mass(0.0), 0.0);
+        assert_eq!(p.mass, before);
     }
 }

@@ -1,5 +1,6 @@
 //! Fidelity studies of the monotonic test: error against run time of the time-step factor,
-//! the loading rate, the damping coefficient and the particle resolution.
+//! the loading rate, the damping coefficient, the particle resolution and selective mass
+//! scaling.
 //!
 //! Each setting runs the scene with that one knob changed; its error is measured against a
 //! reference run (the finest setting), which is cached because it is the expensive one. The
@@ -26,6 +27,8 @@ pub enum MonotonicKnob {
     Damping,
     /// `specimen.filler_diameter_mm` (the smallest disc size).
     Resolution,
+    /// `numerics.mass_floor_diameter_mm` (selective mass scaling of the small discs).
+    MassFloor,
 }
 
 impl MonotonicKnob {
@@ -38,6 +41,8 @@ impl MonotonicKnob {
             // its roller speed: the quasi-static answer that every damping value should give.
             Self::Damping => (vec![0.3, 0.5, 0.7, 0.9], f64::NAN),
             Self::Resolution => (vec![4.0, 3.0], 2.0),
+            // The reference is the unscaled beam.
+            Self::MassFloor => (vec![1.5, 2.0, 3.0, 4.0], 0.0),
         }
     }
 
@@ -48,6 +53,7 @@ impl MonotonicKnob {
             Self::LoadingRate => "roller_speed_multiplier",
             Self::Damping => "damping",
             Self::Resolution => "filler_diameter_mm",
+            Self::MassFloor => "mass_floor_diameter_mm",
         }
     }
 
@@ -65,6 +71,7 @@ impl MonotonicKnob {
             Self::Damping if v.is_nan() => speed(&mut s, 0.25),
             Self::Damping => s.file.numerics.damping = v,
             Self::Resolution => s.file.specimen.filler_diameter_mm = v,
+            Self::MassFloor => s.file.numerics.mass_floor_diameter_mm = v,
         }
         s
     }
