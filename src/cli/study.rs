@@ -123,11 +123,12 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
             .map_err(Error::Other)?
     };
     // The ΔN = 1 reference is expensive: cache it beside the output, keyed by the scene text
-    // and the code version.
+    // and the code and model versions.
     let cache = a.out.with_extension("reference.json");
     let key = format!(
-        "{}\n{}",
+        "{}\nmodel revision {}\n{}",
         env!("CARGO_PKG_VERSION"),
+        crate::solver::MODEL_REVISION,
         std::fs::read_to_string(&a.scene).unwrap_or_default()
     );
     let cached: Option<Reference> = std::fs::read_to_string(&cache)

@@ -48,8 +48,9 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
         .out
         .with_extension(format!("reference-{}.json", knob.setting_name()));
     let key = format!(
-        "{}\n{}\n{reference}\n{}\n{}",
+        "{}\nmodel revision {}\n{}\n{reference}\n{}\n{}",
         env!("CARGO_PKG_VERSION"),
+        crate::solver::MODEL_REVISION,
         knob.setting_name(),
         a.samples,
         std::fs::read_to_string(&a.scene).unwrap_or_default()
