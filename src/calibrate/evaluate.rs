@@ -92,7 +92,7 @@ impl StageContext<'_> {
     }
 
     fn evaluate_one(&self, u: &[f64], seeds: &[u64], purpose: Purpose) -> Result<Evaluation> {
-        let revision = format!("model revision {}", crate::solver::MODEL_REVISION);
+        let revision = crate::solver::model_revision_tag();
         let context = match &self.data {
             StageData::Monotonic(_) => revision,
             // Stage-2 results depend on the stage-1 material of the scene.

@@ -255,8 +255,8 @@ pub fn run_campaign(
             .fidelity
             .map_or(fidelity.clone(), |p| format!("{p:?}").to_lowercase());
         let material = format!(
-            "model revision {} {:?}",
-            crate::solver::MODEL_REVISION,
+            "{} {:?}",
+            crate::solver::model_revision_tag(),
             scene.file.material
         );
         let ult: Vec<(u64, f64)> = all_seeds

@@ -126,9 +126,9 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
     // and the code and model versions.
     let cache = a.out.with_extension("reference.json");
     let key = format!(
-        "{}\nmodel revision {}\n{}",
+        "{}\n{}\n{}",
         env!("CARGO_PKG_VERSION"),
-        crate::solver::MODEL_REVISION,
+        crate::solver::model_revision_tag(),
         std::fs::read_to_string(&a.scene).unwrap_or_default()
     );
     let cached: Option<Reference> = std::fs::read_to_string(&cache)

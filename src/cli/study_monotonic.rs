@@ -48,9 +48,9 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
         .out
         .with_extension(format!("reference-{}.json", knob.setting_name()));
     let key = format!(
-        "{}\nmodel revision {}\n{}\n{reference}\n{}\n{}",
+        "{}\n{}\n{}\n{reference}\n{}\n{}",
         env!("CARGO_PKG_VERSION"),
-        crate::solver::MODEL_REVISION,
+        crate::solver::model_revision_tag(),
         knob.setting_name(),
         a.samples,
         std::fs::read_to_string(&a.scene).unwrap_or_default()

@@ -27,6 +27,11 @@ pub mod timestep;
 /// 2: the bond return mapping caps its multiplier where the shear stress reaches zero.
 pub const MODEL_REVISION: u32 = 2;
 
+/// `"model revision N"`: the text that cache and database keys include.
+pub fn model_revision_tag() -> String {
+    format!("model revision {MODEL_REVISION}")
+}
+
 pub use bonds::{Bond, BondStatus};
 pub use fatigue::{DamagePlasticFatigue, FatigueParams, FatigueState};
 pub use law::{BondLaw, DamagePlastic};
