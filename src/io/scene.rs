@@ -148,6 +148,10 @@ pub struct CyclicSection {
     /// Largest jump (cycles).
     #[serde(default = "default_max_jump")]
     pub max_jump: f64,
+    /// End each jump before a tiring bond's falling loading level reaches the fatigue
+    /// criterion ω (true, the default), instead of extrapolating its Paris rate past it.
+    #[serde(default = "default_true")]
+    pub jump_resolve_omega: bool,
     /// Failure when the modulus falls to this fraction of the initial modulus.
     #[serde(default = "default_failure_ratio")]
     pub failure_modulus_ratio: f64,
@@ -167,6 +171,9 @@ fn default_jump_damage() -> f64 {
 }
 fn default_max_jump() -> f64 {
     1e4
+}
+fn default_true() -> bool {
+    true
 }
 fn default_failure_ratio() -> f64 {
     0.5

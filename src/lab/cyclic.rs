@@ -10,7 +10,22 @@
 //! damage for bonds that stayed below their yield surface, and the repeated plastic increment
 //! for bonds that ratcheted on it. ΔN is capped by a damage increment per jump (for both kinds
 //! of increment) and by the number of cycles that would bring the tiring contact closest to
-//! yield onto its yield surface, so no contact crosses it inside a jump.
+//! yield onto its yield surface, so no contact crosses it inside a jump; that estimate takes
+//! the larger of the contact's own fatigue and the measured rise of its peak loading level
+//! (load shed onto it by its neighbours).
+//!
+//! The fatigue criterion ω is a threshold too: a tiring contact relaxes (its fatigue
+//! displacement unloads it), and in an every-cycle run many contacts end up hovering at
+//! r ≈ ω, tiring in some cycles and not in others, or fall below it for good. Extrapolating
+//! their Paris rate past ω over-damages them and keeps the beam from shaking down; at SR 0.77
+//! on the quick scene that turned a runout into a failure after 4 768 cycles. So, with
+//! `resolve_omega` (the default), ΔN is also capped where the first tiring contact's falling
+//! level, extrapolated linearly from the previous explicit cycle, reaches ω; without it, such
+//! a contact only stops tiring at that point inside the jump (cheaper, biased).
+//!
+//! Shake-down: when no contact tires or yields for [`SHAKEDOWN_CYCLES`] explicit cycles in a
+//! row, nothing in the bond state can change any more, and the test ends as a runout at
+//! `max_cycles` without simulating the identical remaining cycles (also with ΔN = 1).
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -18,7 +33,7 @@ use serde::Serialize;
 use super::four_point::{Gauges, Rig, load};
 use super::guard::energy_guard;
 use crate::error::{Error, Result, SimFailure};
-use crate::solver::{DamagePlasticFatigue, Solver};
+use crate::solver::{CycleRate, DamagePlasticFatigue, Solver};
 
 /// Loading programme of a cyclic test (SI).
 #[derive(Debug, Clone, Copy)]
@@ -37,6 +52,8 @@ pub struct CyclicProgram {
     pub jump_damage: f64,
     /// Largest jump (cycles).
     pub max_jump: f64,
+    /// End each jump before a tiring contact's falling loading level reaches ω.
+    pub resolve_omega: bool,
     /// Failure when the modulus falls to this fraction of the initial modulus.
     pub failure_modulus_ratio: f64,
     /// Collapse when the peak deflection exceeds this multiple of the first cycle's.
@@ -87,8 +104,122 @@ pub struct CyclicResult {
     pub end: CyclicEnd,
     /// Modulus of the first explicit cycle after warm-up (Pa).
     pub initial_modulus: f64,
+    /// Cycle from which no bond tired or yielded any more (the beam shook down and the test
+    /// jumped to a runout), if it did.
+    pub shakedown_cycle: Option<f64>,
     /// Steps taken.
     pub steps: u64,
+}
+
+/// Damage, as a fraction of `jump_damage`, that a tiring bond may get wrong past a crossing
+/// extrapolated from its measured level trend (of ω or of its yield surface) before it limits
+/// a jump: a fraction of a cycle for bonds that tire at ordinary rates (1e-4 per cycle), but
+/// bonds with negligible rates (C × 1e-6), whose level only jitters, do not force
+/// every-cycle runs.
+const SLACK: f64 = 1e-5;
+
+/// Consecutive explicit cycles without any tiring or yielding bond that mark a shake-down.
+pub const SHAKEDOWN_CYCLES: u32 = 5;
+
+/// Loop-carried state of the load servo: roller travel, the work put in (for the energy
+/// guard), the load / travel stiffness and the trough of the last cycle.
+#[derive(Debug, Clone, Copy)]
+struct ServoState {
+    travel: f64,
+    work: f64,
+    stiffness: f64,
+    x_min_seen: f64,
+    p_min_seen: f64,
+}
+
+/// What one explicit cycle measured.
+#[derive(Debug, Clone, Copy)]
+struct CycleMeasure {
+    p_peak: f64,
+    d_peak: f64,
+    d_max: f64,
+}
+
+/// Runs one explicit load cycle P_min → P_max → P_min and re-measures the servo stiffness.
+fn explicit_cycle(
+    s: &mut Solver<DamagePlasticFatigue>,
+    gauges: &Gauges,
+    prog: &CyclicProgram,
+    steps_per_cycle: u64,
+    sv: &mut ServoState,
+) -> Result<CycleMeasure> {
+    let dt = s.numerics.dt;
+    let tau = prog.period / 20.0;
+    let (mut p_peak, mut d_peak, mut x_peak, mut d_max) =
+        (f64::NEG_INFINITY, 0.0, sv.travel, f64::NEG_INFINITY);
+    for k in 0..steps_per_cycle {
+        let phase = std::f64::consts::PI * (k + 1) as f64 / steps_per_cycle as f64;
+        let target = prog.p_min + (prog.p_max - prog.p_min) * phase.sin().powi(2);
+        let rate =
+            (prog.p_max - prog.p_min) * (2.0 * phase).sin() * std::f64::consts::PI / prog.period;
+        let dx = servo(s, target, rate, sv.stiffness, tau, dt);
+        sv.travel += dx;
+        let p = load(s);
+        sv.work += (p * dx).max(0.0);
+        if p > p_peak {
+            p_peak = p;
+            d_peak = gauges.deflection(&s.particles);
+            x_peak = sv.travel;
+        }
+        if k % 50 == 0 {
+            d_max = d_max.max(gauges.deflection(&s.particles));
+            check_health(s, sv.work)?;
+        }
+    }
+    let p_end = load(s);
+    // Re-measure the servo stiffness from this cycle's load and travel ranges.
+    if p_peak - sv.p_min_seen > 0.2 * (prog.p_max - prog.p_min) && x_peak > sv.x_min_seen {
+        sv.stiffness = (p_peak - sv.p_min_seen) / (x_peak - sv.x_min_seen);
+    }
+    (sv.x_min_seen, sv.p_min_seen) = (sv.travel, p_end);
+    Ok(CycleMeasure {
+        p_peak,
+        d_peak,
+        d_max: d_max.max(d_peak),
+    })
+}
+
+/// The end-of-cycle rates of every bond (one pass, parallel over bonds, each independent).
+fn cycle_rates(s: &Solver<DamagePlasticFatigue>) -> Vec<CycleRate> {
+    let law = s.law;
+    let thickness = s.numerics.thickness;
+    s.bonds
+        .par_iter()
+        .zip(s.extras.par_iter())
+        .map(|(b, f)| {
+            if b.is_intact() {
+                law.cycle_rate(&b.state, f, b.area / thickness)
+            } else {
+                CycleRate::none()
+            }
+        })
+        .collect()
+}
+
+/// Applies `jump` cycles to every bond at the rates of the explicit cycle just run and breaks
+/// exhausted bonds; one deterministic pass.
+fn apply_jump(s: &mut Solver<DamagePlasticFatigue>, rates: &[CycleRate], jump: f64) {
+    let law = s.law;
+    let step = s.step_count.min(u32::MAX as u64 - 1) as u32;
+    s.bonds
+        .par_iter_mut()
+        .zip(s.extras.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (b, f))| {
+            if !b.is_intact() {
+                f.reset_cycle(&b.state);
+                return;
+            }
+            let exhausted = law.apply_cycles(b.kn, &mut b.state, f, rates[i].rate, jump);
+            if exhausted || b.state.damage >= law.params.break_damage {
+                b.break_now(step);
+            }
+        });
 }
 
 /// Runs the cyclic test. `progress` receives the fraction of `max_cycles` on a log scale.
@@ -103,62 +234,42 @@ pub fn run_cyclic(
     let dt = s.numerics.dt;
     let steps_per_cycle = (prog.period / dt).round().max(20.0) as u64;
     let tau = prog.period / 20.0;
-    let mut stiffness = prog.stiffness_guess;
-    let mut travel = 0.0f64;
+    let mut sv = ServoState {
+        travel: 0.0,
+        work: 0.0,
+        stiffness: prog.stiffness_guess,
+        x_min_seen: 0.0,
+        p_min_seen: 0.0,
+    };
 
     // Seating: ramp the load from 0 to P_min over one period.
     // Energy guard: cumulative positive work of the rollers, against the kinetic energy.
-    let mut work = 0.0f64;
     for k in 0..steps_per_cycle {
         let target = prog.p_min * (k + 1) as f64 / steps_per_cycle as f64;
         let rate = prog.p_min / prog.period;
-        let dx = servo(s, target, rate, stiffness, tau, dt);
-        travel += dx;
-        work += (load(s) * dx).max(0.0);
+        let dx = servo(s, target, rate, sv.stiffness, tau, dt);
+        sv.travel += dx;
+        sv.work += (load(s) * dx).max(0.0);
         if k % 50 == 0 {
-            check_health(s, work)?;
+            check_health(s, sv.work)?;
         }
     }
-    let (mut x_min_seen, mut p_min_seen) = (travel, load(s));
+    (sv.x_min_seen, sv.p_min_seen) = (sv.travel, load(s));
 
     let mut cycles = Vec::new();
     let mut n = 0.0f64;
     let mut explicit = 0u32;
     let mut last_jump = 1.0f64;
+    let mut quiet = 0u32;
+    let mut shakedown = None;
     let mut e_init = f64::NAN;
     let mut d_first = f64::NAN;
     let mut modulus_drop = None;
     let mut collapse = None;
     let end;
     loop {
-        // One explicit cycle.
-        let (mut p_peak, mut d_peak, mut x_peak, mut d_max) =
-            (f64::NEG_INFINITY, 0.0, travel, f64::NEG_INFINITY);
-        for k in 0..steps_per_cycle {
-            let phase = std::f64::consts::PI * (k + 1) as f64 / steps_per_cycle as f64;
-            let target = prog.p_min + (prog.p_max - prog.p_min) * phase.sin().powi(2);
-            let rate = (prog.p_max - prog.p_min) * (2.0 * phase).sin() * std::f64::consts::PI
-                / prog.period;
-            let dx = servo(s, target, rate, stiffness, tau, dt);
-            travel += dx;
-            let p = load(s);
-            work += (p * dx).max(0.0);
-            if p > p_peak {
-                p_peak = p;
-                d_peak = gauges.deflection(&s.particles);
-                x_peak = travel;
-            }
-            if k % 50 == 0 {
-                d_max = d_max.max(gauges.deflection(&s.particles));
-                check_health(s, work)?;
-            }
-        }
-        let p_end = load(s);
-        // Re-measure the servo stiffness from this cycle's load and travel ranges.
-        if p_peak - p_min_seen > 0.2 * (prog.p_max - prog.p_min) && x_peak > x_min_seen {
-            stiffness = (p_peak - p_min_seen) / (x_peak - x_min_seen);
-        }
-        (x_min_seen, p_min_seen) = (travel, p_end);
+        let m = explicit_cycle(s, gauges, prog, steps_per_cycle, &mut sv)?;
+        let (p_peak, d_peak, d_max) = (m.p_peak, m.d_peak, m.d_max);
         explicit += 1;
         let modulus = dims.flexural_modulus(p_peak, d_peak);
         if explicit == 1 {
@@ -170,23 +281,50 @@ pub fn run_cyclic(
 
         // End-of-cycle pass: Paris rates, jump length, fatigue increments (one pass, parallel
         // over bonds, each bond independent: deterministic).
-        let law = s.law;
-        let thickness = s.numerics.thickness;
-        let (rate_max, yield_cap) = s
+        let rates = cycle_rates(s);
+        let (rate_max, yield_cap, omega_cap) = s
             .bonds
-            .par_iter()
-            .zip(s.extras.par_iter())
+            .iter()
+            .zip(&rates)
             .filter(|(b, _)| b.is_intact())
-            .map(|(b, f)| {
-                let c = law.cycle_rate(&b.state, f, b.area / thickness);
-                (c.rate.max(c.plastic_rate), c.cycles_to_yield)
-            })
-            .reduce(|| (0.0, f64::INFINITY), |a, b| (a.0.max(b.0), a.1.min(b.1)));
+            .fold((0.0f64, f64::INFINITY, f64::INFINITY), |a, (_, c)| {
+                // A bond whose Paris damage beyond a measured-trend crossing (of ω, or of its
+                // yield surface) would stay below SLACK × jump_damage does not limit the jump.
+                let slack = if c.rate > 0.0 {
+                    SLACK * prog.jump_damage / c.rate
+                } else {
+                    0.0
+                };
+                (
+                    a.0.max(c.rate.max(c.plastic_rate)),
+                    a.1.min(c.cycles_to_yield)
+                        .min(c.cycles_to_yield_trend + slack),
+                    a.2.min(c.cycles_to_omega + slack),
+                )
+            });
+        let omega_cap = if prog.resolve_omega {
+            omega_cap
+        } else {
+            f64::INFINITY
+        };
         // After a jump, one settling cycle (ΔN = 1) lets the load redistribute before the next
         // jump is sized: the first cycle after a jump carries the re-equilibration, and
         // extrapolating its increments over-predicts damage.
         let settling = last_jump > 1.0;
-        let jump = if explicit < prog.warmup_cycles
+        // Shake-down: when no bond has tired or yielded for SHAKEDOWN_CYCLES explicit cycles in
+        // a row, the bond state no longer changes and every later cycle repeats the last one.
+        // The test then jumps to max_cycles: a runout, exactly.
+        if explicit >= prog.warmup_cycles.max(1) && rate_max <= 0.0 {
+            quiet += 1;
+        } else {
+            quiet = 0;
+        }
+        if quiet >= SHAKEDOWN_CYCLES && shakedown.is_none() {
+            shakedown = Some(n + 1.0);
+        }
+        let jump = if shakedown.is_some() {
+            (prog.max_cycles - n).max(1.0)
+        } else if explicit < prog.warmup_cycles
             || prog.jump_damage <= 0.0
             || rate_max <= 0.0
             || settling
@@ -195,31 +333,18 @@ pub fn run_cyclic(
         } else {
             (prog.jump_damage / rate_max)
                 .min(yield_cap)
+                .min(omega_cap)
                 .min(prog.max_jump)
                 .min(prog.max_cycles - n)
                 .floor()
                 .max(1.0)
         };
-        let step = s.step_count.min(u32::MAX as u64 - 1) as u32;
-        s.bonds
-            .par_iter_mut()
-            .zip(s.extras.par_iter_mut())
-            .for_each(|(b, f)| {
-                if !b.is_intact() {
-                    f.reset_cycle(&b.state);
-                    return;
-                }
-                let c = law.cycle_rate(&b.state, f, b.area / thickness);
-                let exhausted = law.apply_cycles(b.kn, &mut b.state, f, c.rate, jump);
-                if exhausted || b.state.damage >= law.params.break_damage {
-                    b.break_now(step);
-                }
-            });
+        apply_jump(s, &rates, jump);
         last_jump = jump;
         cycles.push(CycleRecord {
             cycle: n + 1.0,
             modulus,
-            max_deflection: d_max.max(d_peak),
+            max_deflection: d_max,
             peak_load: p_peak,
             jump,
         });
@@ -268,6 +393,7 @@ pub fn run_cyclic(
         cycles_to_collapse: collapse,
         end,
         initial_modulus: e_init,
+        shakedown_cycle: shakedown,
         steps: s.step_count,
     })
 }

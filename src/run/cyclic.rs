@@ -37,6 +37,9 @@ pub struct CyclicSummary {
     pub cycles_to_collapse: Option<f64>,
     /// Flexural modulus of the first explicit cycle after warm-up (MPa).
     pub initial_modulus_mpa: f64,
+    /// Cycle from which no bond tired or yielded any more, if the beam shook down; the test
+    /// then ends as a runout without simulating the identical remaining cycles.
+    pub shakedown_cycle: Option<f64>,
     /// SR = P_max / P_ult.
     pub stress_ratio: f64,
     /// P_ult (N) and where it came from.
@@ -130,6 +133,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         max_cycles: t.max_cycles,
         jump_damage: t.jump_damage,
         max_jump: t.max_jump,
+        resolve_omega: t.jump_resolve_omega,
         failure_modulus_ratio: t.failure_modulus_ratio,
         collapse_deflection_factor: t.collapse_deflection_factor,
         stiffness_guess: guess,
@@ -150,6 +154,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         cycles_to_modulus_drop: result.cycles_to_modulus_drop,
         cycles_to_collapse: result.cycles_to_collapse,
         initial_modulus_mpa: result.initial_modulus * 1e-6,
+        shakedown_cycle: result.shakedown_cycle,
         stress_ratio: t.stress_ratio,
         ultimate_load_n: p_ult,
         ultimate_load_source: source,

@@ -56,6 +56,9 @@ pub struct FatigueState {
     /// Plastic κ increment of the previous explicit cycle and the jump that followed it, to
     /// measure how fast ratcheting decays (0 if that cycle did not yield).
     pub previous_ratchet: (f64, f64),
+    /// Peak loading level r_max of the previous explicit cycle and the cycles from it to the
+    /// current one (0 before the first), so that a jump can extrapolate how the level moves.
+    pub previous_level: (f64, f64),
 }
 
 impl Default for FatigueState {
@@ -70,6 +73,7 @@ impl Default for FatigueState {
             fatigue_displacement: (0.0, 0.0),
             start: [0.0; 4],
             previous_ratchet: (0.0, 1.0),
+            previous_level: (0.0, 1.0),
         }
     }
 }
@@ -102,6 +106,14 @@ pub fn loading_level(p: &CohesiveParams, sigma: f64, tau: f64) -> f64 {
     let st = sigma * t;
     let r0 = (p.cohesion * st + (p.a0 * p.a0 * st * st + tau0_sq * tau * tau).sqrt()) / tau0_sq;
     r0.max(0.0)
+}
+
+/// Change per cycle of a bond's peak loading level between the previous explicit cycle and
+/// this one, or `None` before the second explicit cycle.
+#[inline]
+fn level_slope(f: &FatigueState) -> Option<f64> {
+    let (r_prev, gap) = f.previous_level;
+    (r_prev > 0.0).then(|| (f.r_max - r_prev) / gap.max(1.0))
 }
 
 /// The damage–plasticity law with the fatigue extension.
@@ -153,9 +165,30 @@ pub struct CycleRate {
     /// Damage added by plasticity in the finished cycle, if it yielded (ratcheting; a jump
     /// extrapolates it).
     pub plastic_rate: f64,
-    /// Largest number of cycles this bond can jump before it would reach its yield surface,
-    /// (1 − D_f)(1 − r_max)/ρ (infinite if it is not tiring).
+    /// Largest number of cycles this bond can jump before its own fatigue damage would take
+    /// it to its yield surface at a constant nominal stress, (1 − D_f)(1 − r_max)/ρ (infinite
+    /// if it is not tiring).
     pub cycles_to_yield: f64,
+    /// The same from the measured rise ṙ per cycle of its peak loading level since the previous
+    /// explicit cycle, (1 − r_max)/ṙ, which includes the load that tiring neighbours shed onto
+    /// it (infinite if it is not tiring or its level does not rise).
+    pub cycles_to_yield_trend: f64,
+    /// Cycles until a tiring bond whose peak loading level falls, extrapolated linearly from
+    /// the previous explicit cycle, reaches the fatigue criterion ω (infinite otherwise).
+    pub cycles_to_omega: f64,
+}
+
+impl CycleRate {
+    /// The rate of a bond that does nothing in a jump (broken, or neither tiring nor yielding).
+    pub fn none() -> Self {
+        Self {
+            rate: 0.0,
+            plastic_rate: 0.0,
+            cycles_to_yield: f64::INFINITY,
+            cycles_to_yield_trend: f64::INFINITY,
+            cycles_to_omega: f64::INFINITY,
+        }
+    }
 }
 
 impl DamagePlasticFatigue {
@@ -169,6 +202,8 @@ impl DamagePlasticFatigue {
                 rate: 0.0,
                 plastic_rate: (st.damage - d_start).max(0.0),
                 cycles_to_yield: f64::INFINITY,
+                cycles_to_yield_trend: f64::INFINITY,
+                cycles_to_omega: f64::INFINITY,
             };
         }
         if f.r_max < self.fatigue.omega || f.r_max >= 1.0 {
@@ -176,25 +211,41 @@ impl DamagePlasticFatigue {
                 rate: 0.0,
                 plastic_rate: 0.0,
                 cycles_to_yield: f64::INFINITY,
+                cycles_to_yield_trend: f64::INFINITY,
+                cycles_to_omega: f64::INFINITY,
             };
         }
         let range = f.seq_max - f.seq_min.max(0.0);
         let dk = range * (std::f64::consts::PI * d).sqrt();
         let rate = self.fatigue.paris_c * dk.powf(self.fatigue.paris_m) / d;
+        let own = if rate > 0.0 {
+            (1.0 - f.fatigue_damage) * (1.0 - f.r_max) / rate
+        } else {
+            f64::INFINITY
+        };
+        let trend = match level_slope(f) {
+            Some(slope) if slope > 0.0 => (1.0 - f.r_max) / slope,
+            _ => f64::INFINITY,
+        };
+        let to_omega = match level_slope(f) {
+            Some(slope) if slope < 0.0 => ((f.r_max - self.fatigue.omega) / -slope).max(1.0),
+            _ => f64::INFINITY,
+        };
         CycleRate {
             rate,
             plastic_rate: 0.0,
-            cycles_to_yield: if rate > 0.0 {
-                (1.0 - f.fatigue_damage) * (1.0 - f.r_max) / rate
-            } else {
-                f64::INFINITY
-            },
+            cycles_to_yield: own,
+            cycles_to_yield_trend: trend,
+            cycles_to_omega: to_omega,
         }
     }
 
     /// Applies `cycles` cycles after an explicit one and resets the cycle's extremes
     /// (contact_model.md §5.4–5.6). A fatigue cycle gets `cycles` Paris increments at `rate`
-    /// (from [`Self::cycle_rate`]): the fatigue damage increment is converted to an
+    /// (from [`Self::cycle_rate`]), or fewer if its peak loading level is falling: then only
+    /// the cycles until the level, extrapolated linearly from the previous explicit cycle,
+    /// reaches the fatigue criterion ω (at least one), because below ω the bond stops tiring.
+    /// The fatigue damage increment is converted to an
     /// irreversible displacement along the flow direction at the cycle's peak stress, which
     /// enters κ through the same law as plastic flow, so D = 1 − (1 − D_static)(1 − D_f). A
     /// cycle that yielded got its plastic increment in the explicit cycle; over a jump that
@@ -242,6 +293,33 @@ impl DamagePlasticFatigue {
             st.plastic_shear += k * (st.plastic_shear - f.start[3]);
             st.damage = 1.0 - (-st.kappa).exp();
         } else if rate > 0.0 && cycles > 0.0 {
+            let tiring = match level_slope(f) {
+                Some(slope) if slope < 0.0 => {
+                    cycles.min(((f.r_max - self.fatigue.omega) / -slope).max(1.0))
+                }
+                _ => cycles,
+            };
+            exhausted = self.paris_increment(kn, st, f, rate, tiring);
+        }
+        f.previous_ratchet = (ratchet, cycles);
+        f.previous_level = (f.r_max, cycles);
+        f.reset_cycle(st);
+        exhausted
+    }
+
+    /// `cycles` Paris increments at `rate`, converted to fatigue displacement along the flow
+    /// direction at the cycle's peak (see [`Self::apply_cycles`]). Returns true if D_f
+    /// reached 1.
+    fn paris_increment(
+        &self,
+        kn: f64,
+        st: &mut BondState,
+        f: &mut FatigueState,
+        rate: f64,
+        cycles: f64,
+    ) -> bool {
+        let mut exhausted = false;
+        {
             let p = &self.params;
             let old = f.fatigue_damage;
             let mut new = old + rate * cycles;
@@ -274,8 +352,6 @@ impl DamagePlasticFatigue {
             f.fatigue_displacement.0 += du_n;
             f.fatigue_displacement.1 += du_s;
         }
-        f.previous_ratchet = (ratchet, cycles);
-        f.reset_cycle(st);
         exhausted
     }
 }
@@ -387,6 +463,53 @@ mod tests {
         }
         assert!((n - expected).abs() <= 1.0, "{n} vs {expected}");
         assert!(explicit < 30, "{explicit} explicit cycles");
+    }
+
+    /// A bond whose peak level fell from 0.90 to 0.86 over a 10-cycle jump (−0.004 per cycle)
+    /// reaches ω = 0.84 after 5 more cycles: a 100-cycle jump gives it 5 Paris increments.
+    #[test]
+    fn a_falling_loading_level_stops_tiring_at_the_fatigue_criterion() {
+        let l = law();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        f.previous_level = (0.90, 10.0);
+        let c = tension_cycle(&l, &mut st, &mut f, 0.86 * l.params.tensile_strength);
+        assert!((f.r_max - 0.86).abs() < 1e-12);
+        assert!(c.rate > 0.0);
+        // The jump cap that ends a jump where the level reaches ω.
+        assert!(
+            (c.cycles_to_omega - 5.0).abs() < 1e-9,
+            "{}",
+            c.cycles_to_omega
+        );
+        l.apply_cycles(KN, &mut st, &mut f, c.rate, 100.0);
+        assert!((f.fatigue_damage / (5.0 * c.rate) - 1.0).abs() < 1e-9);
+        assert_eq!(f.previous_level, (0.86, 100.0));
+        // Without a falling level the whole jump tires the bond.
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        let c = tension_cycle(&l, &mut st, &mut f, 0.86 * l.params.tensile_strength);
+        assert_eq!(c.cycles_to_omega, f64::INFINITY);
+        l.apply_cycles(KN, &mut st, &mut f, c.rate, 100.0);
+        assert!((f.fatigue_damage / (100.0 * c.rate) - 1.0).abs() < 1e-9);
+    }
+
+    /// A bond whose peak level rose from 0.80 to 0.90 over 10 cycles (load shed onto it) may
+    /// jump only the 10 cycles that take it to its yield surface, far fewer than its own
+    /// fatigue damage would allow.
+    #[test]
+    fn a_rising_loading_level_caps_the_jump_before_the_yield_surface() {
+        let l = law();
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
+        let own = c.cycles_to_yield;
+        assert!(own > 100.0, "{own}");
+        f.previous_level = (0.80, 10.0);
+        let c = l.cycle_rate(&st, &f, D);
+        assert!((c.cycles_to_yield - own).abs() < 1e-9 * own);
+        assert!(
+            (c.cycles_to_yield_trend - 10.0).abs() < 1e-9,
+            "{}",
+            c.cycles_to_yield_trend
+        );
     }
 
     #[test]

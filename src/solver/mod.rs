@@ -25,7 +25,9 @@ pub mod timestep;
 /// Revision of the model's numbers: raised whenever a change alters what a run computes, so
 /// that stored results (the calibration run database) are not reused across it.
 /// 2: the bond return mapping caps its multiplier where the shear stress reaches zero.
-pub const MODEL_REVISION: u32 = 2;
+/// 3: cycle jumps end before a tiring bond's falling loading level reaches ω, are capped by
+/// the measured rise of the level towards yield, and a beam that shakes down ends as a runout.
+pub const MODEL_REVISION: u32 = 3;
 
 /// `"model revision N"`: the text that cache and database keys include.
 pub fn model_revision_tag() -> String {
@@ -33,7 +35,7 @@ pub fn model_revision_tag() -> String {
 }
 
 pub use bonds::{Bond, BondStatus};
-pub use fatigue::{DamagePlasticFatigue, FatigueParams, FatigueState};
+pub use fatigue::{CycleRate, DamagePlasticFatigue, FatigueParams, FatigueState};
 pub use law::{BondLaw, DamagePlastic};
 pub use material::CohesiveParams;
 pub use particles::Particles;
