@@ -199,21 +199,12 @@ impl DamagePlasticFatigue {
         if f.yielded {
             let d_start = 1.0 - (-f.start[0]).exp();
             return CycleRate {
-                rate: 0.0,
                 plastic_rate: (st.damage - d_start).max(0.0),
-                cycles_to_yield: f64::INFINITY,
-                cycles_to_yield_trend: f64::INFINITY,
-                cycles_to_omega: f64::INFINITY,
+                ..CycleRate::none()
             };
         }
         if f.r_max < self.fatigue.omega || f.r_max >= 1.0 {
-            return CycleRate {
-                rate: 0.0,
-                plastic_rate: 0.0,
-                cycles_to_yield: f64::INFINITY,
-                cycles_to_yield_trend: f64::INFINITY,
-                cycles_to_omega: f64::INFINITY,
-            };
+            return CycleRate::none();
         }
         let range = f.seq_max - f.seq_min.max(0.0);
         let dk = range * (std::f64::consts::PI * d).sqrt();
@@ -227,16 +218,22 @@ impl DamagePlasticFatigue {
             Some(slope) if slope > 0.0 => (1.0 - f.r_max) / slope,
             _ => f64::INFINITY,
         };
-        let to_omega = match level_slope(f) {
-            Some(slope) if slope < 0.0 => ((f.r_max - self.fatigue.omega) / -slope).max(1.0),
-            _ => f64::INFINITY,
-        };
+        let to_omega = self.cycles_to_omega(f);
         CycleRate {
             rate,
             plastic_rate: 0.0,
             cycles_to_yield: own,
             cycles_to_yield_trend: trend,
             cycles_to_omega: to_omega,
+        }
+    }
+
+    /// Cycles until the peak level of a bond whose level falls, extrapolated linearly from the
+    /// previous explicit cycle, reaches ω (at least 1; infinite if the level does not fall).
+    fn cycles_to_omega(&self, f: &FatigueState) -> f64 {
+        match level_slope(f) {
+            Some(slope) if slope < 0.0 => ((f.r_max - self.fatigue.omega) / -slope).max(1.0),
+            _ => f64::INFINITY,
         }
     }
 
@@ -293,12 +290,7 @@ impl DamagePlasticFatigue {
             st.plastic_shear += k * (st.plastic_shear - f.start[3]);
             st.damage = 1.0 - (-st.kappa).exp();
         } else if rate > 0.0 && cycles > 0.0 {
-            let tiring = match level_slope(f) {
-                Some(slope) if slope < 0.0 => {
-                    cycles.min(((f.r_max - self.fatigue.omega) / -slope).max(1.0))
-                }
-                _ => cycles,
-            };
+            let tiring = cycles.min(self.cycles_to_omega(f));
             exhausted = self.paris_increment(kn, st, f, rate, tiring);
         }
         f.previous_ratchet = (ratchet, cycles);
