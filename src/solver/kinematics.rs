@@ -5,7 +5,7 @@ use super::bonds::PairForce;
 use super::particles::Particles;
 
 /// Geometry and relative motion of a pair at the current step.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct PairKinematics {
     /// Centre distance L (m).
     pub length: f64,

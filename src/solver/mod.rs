@@ -85,9 +85,9 @@ pub struct Solver<L: BondLaw> {
     pub energy: Option<energy::EnergyLedger>,
     bond_pairs: Vec<(u32, u32)>,
     slabs: Slabs,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    torque: Vec<f64>,
+    /// Pair-force accumulator per disc, [fx, fy, moment] (N, N, N m): one cache line holds
+    /// two discs' sums, and the scatter of a pair touches two slots.
+    force: Vec<[f64; 3]>,
     /// External (roller) vertical force on each disc in the current step (N).
     ext_fy: Vec<f64>,
     /// Per-chunk energy sums of the integration pass (used when `energy` is tracked).
@@ -144,9 +144,7 @@ impl<L: BondLaw> Solver<L> {
         Self {
             extras: vec![L::Extra::default(); bonds.len()],
             slabs: Slabs::build(n, pairs, &[]),
-            fx: vec![0.0; n],
-            fy: vec![0.0; n],
-            torque: vec![0.0; n],
+            force: vec![[0.0; 3]; n],
             bond_pairs: pairs.to_vec(),
             bonds,
             contacts: Contacts::new(skin),
@@ -188,15 +186,13 @@ impl<L: BondLaw> Solver<L> {
             &p.inv_inertia,
             &p.x0,
             &p.y0,
-            &self.fx,
-            &self.fy,
-            &self.torque,
             &self.ext_fy,
         ]
         .iter()
         .map(|v| v.capacity())
         .sum::<usize>();
         f64s * size_of::<f64>()
+            + self.force.capacity() * size_of::<[f64; 3]>()
             + self.bonds.capacity() * size_of::<Bond>()
             + self.extras.capacity() * size_of::<L::Extra>()
             + self.bond_pairs.capacity() * size_of::<(u32, u32)>()

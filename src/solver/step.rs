@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use super::bonds::{Bond, CRACK_DAMAGE, PairForce};
 use super::cohesive::update_friction;
-use super::kinematics::{pair_force, pair_kinematics};
+use super::kinematics::{PairKinematics, pair_force, pair_kinematics};
 use super::law::BondLaw;
 use super::particles::Particles;
 use super::slabs::{Slabs, pieces};
@@ -12,6 +12,9 @@ use super::{Solver, bond_area};
 
 /// Pairs or discs per rayon task; each task is a plain loop over contiguous slices.
 const CHUNK: usize = 2048;
+
+/// Bonds whose kinematics are computed together before their laws run.
+const BLOCK: usize = 16;
 
 impl<L: BondLaw> Solver<L> {
     /// Advances the assembly by one time step.
@@ -47,10 +50,7 @@ impl<L: BondLaw> Solver<L> {
                     .filter(move |s| s % 2 == parity)
                     .map(|s| sl.start[s])
             };
-            let wx = pieces(&mut self.fx, cuts());
-            let wy = pieces(&mut self.fy, cuts());
-            let wm = pieces(&mut self.torque, cuts());
-            let windows = wx.into_iter().zip(wy).zip(wm).skip(parity);
+            let windows = pieces(&mut self.force, cuts()).into_iter().skip(parity);
             let work: Vec<_> = bonds
                 .into_iter()
                 .zip(extras)
@@ -60,13 +60,11 @@ impl<L: BondLaw> Solver<L> {
                 .enumerate()
                 .filter(|(s, _)| s % 2 == parity)
                 .zip(windows)
-                .map(|((s, ((((b, e), cp), csh), csl)), ((fx, fy), fm))| {
+                .map(|((s, ((((b, e), cp), csh), csl)), f)| {
                     (
                         Window {
                             off: sl.start[s],
-                            fx,
-                            fy,
-                            fm,
+                            f,
                         },
                         b,
                         e,
@@ -78,10 +76,18 @@ impl<L: BondLaw> Solver<L> {
                 .collect();
             work.into_par_iter()
                 .for_each(|(mut acc, b, e, cp, csh, csl)| {
-                    for k in 0..b.len() {
-                        let f =
-                            bond_force(ctx.law, ctx.p, &mut b[k], &mut e[k], dt, step, ctx.bending);
-                        acc.add(b[k].i, b[k].j, &f);
+                    // Blocks: first the kinematics of BLOCK bonds (independent square
+                    // roots and divisions the core can overlap), then their laws and the
+                    // scatter in list order, as before.
+                    let mut kin = [PairKinematics::default(); BLOCK];
+                    for (bb, eb) in b.chunks_mut(BLOCK).zip(e.chunks_mut(BLOCK)) {
+                        for (k, bond) in kin.iter_mut().zip(bb.iter()) {
+                            *k = pair_kinematics(ctx.p, bond.i as usize, bond.j as usize, dt);
+                        }
+                        for ((bond, extra), k) in bb.iter_mut().zip(eb).zip(&kin) {
+                            let f = bond_force(ctx.law, bond, extra, k, step, ctx.bending);
+                            acc.add(bond.i, bond.j, &f);
+                        }
                     }
                     for k in 0..cp.len() {
                         let f = contact_force(&ctx, cp[k], &mut csh[k], &mut csl[k]);
@@ -99,15 +105,18 @@ impl<L: BondLaw> Solver<L> {
         }
 
         // 4. Leapfrog update with Cundall local damping; resets the accumulators.
-        let sums = integrate(
+        let (p, f, ey, alpha, cs) = (
             &mut self.particles,
-            [&mut self.fx, &mut self.fy, &mut self.torque],
+            &mut self.force,
             &self.ext_fy,
-            dt,
             self.numerics.damping,
-            self.energy.is_some(),
             &mut self.chunk_sums,
         );
+        let sums = if self.energy.is_some() {
+            integrate::<true>(p, f, ey, dt, alpha, cs)
+        } else {
+            integrate::<false>(p, f, ey, dt, alpha, cs)
+        };
         if let Some(e) = &mut self.energy {
             e.pair_work += sums[0];
             e.damping += sums[1];
@@ -136,21 +145,21 @@ struct PairContext<'a, L> {
 /// The force accumulators of discs `off..off + len` (two slabs).
 struct Window<'a> {
     off: usize,
-    fx: &'a mut [f64],
-    fy: &'a mut [f64],
-    fm: &'a mut [f64],
+    f: &'a mut [[f64; 3]],
 }
 
 impl Window<'_> {
     #[inline(always)]
     fn add(&mut self, i: u32, j: u32, f: &PairForce) {
         let (i, j) = (i as usize - self.off, j as usize - self.off);
-        self.fx[i] += f.fx;
-        self.fy[i] += f.fy;
-        self.fm[i] += f.m[0];
-        self.fx[j] -= f.fx;
-        self.fy[j] -= f.fy;
-        self.fm[j] += f.m[1];
+        let (a, b) = (&mut self.f[i], f);
+        a[0] += b.fx;
+        a[1] += b.fy;
+        a[2] += b.m[0];
+        let c = &mut self.f[j];
+        c[0] -= b.fx;
+        c[1] -= b.fy;
+        c[2] += b.m[1];
     }
 }
 
@@ -187,40 +196,23 @@ fn contact_force<L: BondLaw>(
 #[inline(always)]
 fn bond_force<L: BondLaw>(
     law: &L,
-    p: &Particles,
     b: &mut Bond,
     extra: &mut L::Extra,
-    dt: f64,
+    k: &PairKinematics,
     step: u32,
     bending: bool,
 ) -> PairForce {
-    let (i, j) = (b.i as usize, b.j as usize);
-    let k = pair_kinematics(p, i, j, dt);
     b.shear += k.du_s;
     let u_n = k.length - b.rest_length;
-    let prm = law.params();
-    let (sigma, tau) = if b.is_intact() {
-        let s = law.update(b.kn, u_n, b.shear, &mut b.state, extra);
-        if s.plastic {
-            if b.cracked_step == u32::MAX && b.state.damage >= CRACK_DAMAGE {
-                b.cracked_step = step;
-            }
-            if b.state.damage >= prm.break_damage {
-                b.break_now(step);
-            }
-        }
-        (s.sigma, s.tau)
-    } else {
-        update_friction(
-            b.kn,
-            b.kn * prm.shear_to_normal,
-            prm.friction_coefficient,
-            u_n - b.state.plastic_normal,
-            b.shear,
-            &mut b.state.plastic_shear,
-        )
-    };
-    let mut f = pair_force(&k, b.area, sigma, tau);
+    if !b.is_intact() {
+        return broken_bond_force(law.params(), b, k, u_n);
+    }
+    let s = law.update(b.kn, u_n, b.shear, &mut b.state, extra);
+    if s.plastic {
+        record_damage(law.params(), b, step);
+    }
+    let mut f = pair_force(k, b.area, s.sigma, s.tau);
+    // A bond that broke in this step carries no moment any more.
     if bending && b.is_intact() {
         b.rotation += k.dtheta;
         let m = (1.0 - b.state.damage) * b.bending * b.rotation;
@@ -230,22 +222,56 @@ fn bond_force<L: BondLaw>(
     f
 }
 
+/// Crack and break bookkeeping after a plastic step of an intact bond.
+#[cold]
+#[inline(never)]
+fn record_damage(prm: &super::material::CohesiveParams, b: &mut Bond, step: u32) {
+    if b.cracked_step == u32::MAX && b.state.damage >= CRACK_DAMAGE {
+        b.cracked_step = step;
+    }
+    if b.state.damage >= prm.break_damage {
+        b.break_now(step);
+    }
+}
+
+/// Force of a broken bond: a frictional contact closing onto its plastic opening.
 #[inline(always)]
-fn sign(v: f64) -> f64 {
-    ((v > 0.0) as i32 - (v < 0.0) as i32) as f64
+fn broken_bond_force(
+    prm: &super::material::CohesiveParams,
+    b: &mut Bond,
+    k: &PairKinematics,
+    u_n: f64,
+) -> PairForce {
+    let (sigma, tau) = update_friction(
+        b.kn,
+        b.kn * prm.shear_to_normal,
+        prm.friction_coefficient,
+        u_n - b.state.plastic_normal,
+        b.shear,
+        &mut b.state.plastic_shear,
+    );
+    pair_force(k, b.area, sigma, tau)
+}
+
+/// Local damping force −α |f| sign(v), with sign(0) = 0. Branch-free (a select, not a
+/// compare-and-convert chain), and bit-identical to the product form: multiplying by ±1 is
+/// exact, and ±0 added to a force leaves the velocity update unchanged.
+#[inline(always)]
+fn damping_force(alpha: f64, f: f64, v: f64) -> f64 {
+    let d = (alpha * f.abs()).copysign(-v);
+    if v == 0.0 { 0.0 } else { d }
 }
 
 /// Leapfrog update (seed eqs 5–8) with local damping F_d = α |F| sign(v) per component; the
-/// force accumulators are read and zeroed for the next step. With `track`, returns the work
+/// force accumulators are read and zeroed for the next step. With `TRACK`, returns the work
 /// of the pair forces and moments over the step's displacement and the energy removed by
 /// damping (summed per chunk, then over chunks in order: deterministic); else zeros.
-fn integrate(
+fn integrate<const TRACK: bool>(
     p: &mut Particles,
-    acc: [&mut Vec<f64>; 3],
+    force: &mut [[f64; 3]],
     ext_fy: &[f64],
     dt: f64,
     alpha: f64,
-    track: bool,
     chunk_sums: &mut Vec<[f64; 2]>,
 ) -> [f64; 2] {
     let Particles {
@@ -259,7 +285,6 @@ fn integrate(
         inv_inertia,
         ..
     } = p;
-    let [fx, fy, tq] = acc;
     // One slot per chunk, kept by the solver: no allocation inside the step.
     chunk_sums.resize(x.len().div_ceil(CHUNK), [0.0; 2]);
     x.par_chunks_mut(CHUNK)
@@ -268,45 +293,47 @@ fn integrate(
         .zip(vy.par_chunks_mut(CHUNK))
         .zip(omega.par_chunks_mut(CHUNK))
         .zip(theta.par_chunks_mut(CHUNK))
-        .zip(fx.par_chunks_mut(CHUNK))
-        .zip(fy.par_chunks_mut(CHUNK))
-        .zip(tq.par_chunks_mut(CHUNK))
+        .zip(force.par_chunks_mut(CHUNK))
         .zip(chunk_sums.par_iter_mut())
         .enumerate()
-        .for_each(
-            |(c, (((((((((x, y), vx), vy), w), th), fx), fy), tq), slot))| {
-                let o = c * CHUNK;
-                let n = x.len();
-                let (im, ii, ey) = (
-                    &inv_mass[o..o + n],
-                    &inv_inertia[o..o + n],
-                    &ext_fy[o..o + n],
-                );
-                let mut sums = [0.0f64; 2];
-                for k in 0..n {
-                    let (p1, p2, pm) = (fx[k], fy[k], tq[k]);
-                    let (f1, f2, m) = (p1, p2 + ey[k], pm);
-                    fx[k] = 0.0;
-                    fy[k] = 0.0;
-                    tq[k] = 0.0;
-                    let d1 = -alpha * f1.abs() * sign(vx[k]);
-                    let d2 = -alpha * f2.abs() * sign(vy[k]);
-                    let dm = -alpha * m.abs() * sign(w[k]);
-                    vx[k] += (f1 + d1) * im[k] * dt;
-                    vy[k] += (f2 + d2) * im[k] * dt;
-                    w[k] += (m + dm) * ii[k] * dt;
-                    let (sx, sy, st) = (vx[k] * dt, vy[k] * dt, w[k] * dt);
-                    x[k] += sx;
-                    y[k] += sy;
-                    th[k] += st;
-                    if track {
-                        sums[0] += p1 * sx + p2 * sy + pm * st;
-                        sums[1] -= d1 * sx + d2 * sy + dm * st;
-                    }
+        .for_each(|(c, (((((((x, y), vx), vy), w), th), f), slot))| {
+            let o = c * CHUNK;
+            let n = x.len();
+            // Re-sliced to one length so the loop carries no bounds checks.
+            let (y, vx, vy, w, th, f) = (
+                &mut y[..n],
+                &mut vx[..n],
+                &mut vy[..n],
+                &mut w[..n],
+                &mut th[..n],
+                &mut f[..n],
+            );
+            let (im, ii, ey) = (
+                &inv_mass[o..o + n],
+                &inv_inertia[o..o + n],
+                &ext_fy[o..o + n],
+            );
+            let mut sums = [0.0f64; 2];
+            for k in 0..n {
+                let [p1, p2, pm] = std::mem::take(&mut f[k]);
+                let (f1, f2, m) = (p1, p2 + ey[k], pm);
+                let d1 = damping_force(alpha, f1, vx[k]);
+                let d2 = damping_force(alpha, f2, vy[k]);
+                let dm = damping_force(alpha, m, w[k]);
+                vx[k] += (f1 + d1) * im[k] * dt;
+                vy[k] += (f2 + d2) * im[k] * dt;
+                w[k] += (m + dm) * ii[k] * dt;
+                let (sx, sy, st) = (vx[k] * dt, vy[k] * dt, w[k] * dt);
+                x[k] += sx;
+                y[k] += sy;
+                th[k] += st;
+                if TRACK {
+                    sums[0] += p1 * sx + p2 * sy + pm * st;
+                    sums[1] -= d1 * sx + d2 * sy + dm * st;
                 }
-                *slot = sums;
-            },
-        );
+            }
+            *slot = sums;
+        });
     chunk_sums
         .iter()
         .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]])
