@@ -32,6 +32,10 @@ pub struct MonotonicStage {
     /// Points added by expected improvement after the initial design.
     #[serde(default = "default_infill")]
     pub infill_points: usize,
+    /// Every how many infill points one is the surrogate's minimum instead of the expected
+    /// improvement maximum (0: never, the default; 2: every other point).
+    #[serde(default)]
+    pub exploit_every: usize,
     /// Fresh packings (seeds never used before) that confirm the final parameters.
     #[serde(default = "three")]
     pub confirm_specimens: usize,
@@ -77,6 +81,9 @@ pub struct FatigueStage {
     /// Points added by expected improvement.
     #[serde(default = "default_infill")]
     pub infill_points: usize,
+    /// Every how many infill points one is the surrogate's minimum (0: never, the default).
+    #[serde(default)]
+    pub exploit_every: usize,
     /// Fresh packings per stress ratio that confirm the result.
     #[serde(default = "one_usize")]
     pub confirm_specimens: usize,

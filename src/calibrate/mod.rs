@@ -205,6 +205,7 @@ pub fn run_campaign(
         dims: d1,
         initial: m.initial_points.unwrap_or(10 * d1),
         infill: m.infill_points,
+        exploit_every: m.exploit_every,
         seed: c.file.seed,
     };
     let s1 = search(
@@ -281,6 +282,7 @@ pub fn run_campaign(
             dims: d2,
             initial: st.initial_points.unwrap_or(10 * d2),
             infill: st.infill_points,
+            exploit_every: st.exploit_every,
             seed: c.file.seed.wrapping_add(2),
         };
         let s2 = search(

@@ -26,6 +26,10 @@ pub struct SearchPlan {
     pub initial: usize,
     /// Infill points.
     pub infill: usize,
+    /// Every how many infill points one is the surrogate's minimum instead of the expected
+    /// improvement maximum (0: never). Exploitation steps move the search to the basin the
+    /// surrogate already sees; EI steps keep it from settling on a wrong one.
+    pub exploit_every: usize,
     /// Sampler seed.
     pub seed: u64,
 }
@@ -193,29 +197,33 @@ pub fn search(
         let failed = failed_points(&evals);
         let feasible = |u: &[f64]| feasible(u) && !near_failure(u, &failed);
         let all: Vec<Vec<f64>> = evals.iter().map(|e| e.unit.clone()).collect();
-        let f_min = sur.ei_floor(&evals);
-        let (u, _) = next_point(
-            &|u: &[f64]| sur.ei_terms(u),
-            f_min,
-            &all,
-            plan.seed.wrapping_add(1 + k as u64),
-            4000,
-            1e-3,
-            &feasible,
-        );
+        let exploit = plan.exploit_every > 0 && k % plan.exploit_every == 0;
+        let minimum = exploit
+            .then(|| best_points(&evals, 3))
+            .filter(|starts| !starts.is_empty())
+            .map(|starts| surrogate_minimum(&|u| sur.misfit(u), &starts, &feasible))
+            .filter(|u| min_distance(u, &all) > EXPLOIT_MIN_DISTANCE);
+        let u = match minimum {
+            Some(u) => u,
+            None => {
+                let f_min = sur.ei_floor(&evals);
+                next_point(
+                    &|u: &[f64]| sur.ei_terms(u),
+                    f_min,
+                    &all,
+                    plan.seed.wrapping_add(1 + k as u64),
+                    4000,
+                    1e-3,
+                    &feasible,
+                )
+                .0
+            }
+        };
         evals.extend(evaluate(&[u], Purpose::Infill)?);
         progress(evals.len(), total);
     }
     let sur = Surrogate::fit(kind, &evals).ok_or_else(|| no_surrogate(&evals))?;
-    let starts: Vec<Vec<f64>> = {
-        let mut ok: Vec<&Evaluation> = evals.iter().filter(|e| e.misfit.is_some()).collect();
-        ok.sort_by(|a, b| {
-            a.misfit
-                .unwrap_or(f64::MAX)
-                .total_cmp(&b.misfit.unwrap_or(f64::MAX))
-        });
-        ok.iter().take(3).map(|e| e.unit.clone()).collect()
-    };
+    let starts = best_points(&evals, 3);
     let failed = failed_points(&evals);
     let optimum = surrogate_minimum(&|u| sur.misfit(u), &starts, &|u: &[f64]| {
         feasible(u) && !near_failure(u, &failed)
@@ -234,6 +242,35 @@ pub fn search(
         optimum,
         optimum_misfit,
     })
+}
+
+/// An exploitation step closer than this (unit cube) to an evaluated point is replaced by an
+/// EI step: a repeat would teach the surrogate nothing new.
+const EXPLOIT_MIN_DISTANCE: f64 = 0.02;
+
+/// The `n` evaluated points of lowest misfit, best first.
+fn best_points(evals: &[Evaluation], n: usize) -> Vec<Vec<f64>> {
+    let mut ok: Vec<&Evaluation> = evals.iter().filter(|e| e.misfit.is_some()).collect();
+    ok.sort_by(|a, b| {
+        a.misfit
+            .unwrap_or(f64::MAX)
+            .total_cmp(&b.misfit.unwrap_or(f64::MAX))
+    });
+    ok.iter().take(n).map(|e| e.unit.clone()).collect()
+}
+
+/// Distance (unit cube) from `u` to the nearest of `points` (infinite if there are none).
+fn min_distance(u: &[f64], points: &[Vec<f64>]) -> f64 {
+    points
+        .iter()
+        .map(|p| {
+            p.iter()
+                .zip(u)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Radius (unit cube) around a point whose DEM runs failed inside which the infill and the
@@ -401,4 +438,84 @@ pub fn posterior(
 /// uniform over the bounds has 0.289).
 pub fn is_identifiable(m: &Marginal) -> bool {
     m.sd_unit < 0.2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A quadratic bowl with its minimum 0.02 at (0.3, 0.7), as a stand-in for the DEM.
+    fn bowl(points: &[Vec<f64>], purpose: Purpose) -> Result<Vec<Evaluation>> {
+        Ok(points
+            .iter()
+            .map(|u| Evaluation {
+                stage: "monotonic".into(),
+                purpose,
+                unit: u.clone(),
+                misfit: Some(0.02 + (u[0] - 0.3).powi(2) + (u[1] - 0.7).powi(2)),
+                dem_runs: 1,
+                ..Default::default()
+            })
+            .collect())
+    }
+
+    fn run(exploit_every: usize) -> SearchOutcome {
+        let plan = SearchPlan {
+            dims: 2,
+            initial: 6,
+            infill: 6,
+            exploit_every,
+            seed: 7,
+        };
+        search(
+            plan,
+            &SurrogateKind::LogMisfit,
+            &bowl,
+            &|_| true,
+            &|_, _| {},
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn exploitation_steps_go_to_the_surrogate_minimum() {
+        let out = run(2);
+        let design: Vec<Evaluation> = out
+            .evaluations
+            .iter()
+            .filter(|e| e.purpose == Purpose::Design)
+            .cloned()
+            .collect();
+        let infill: Vec<&Evaluation> = out
+            .evaluations
+            .iter()
+            .filter(|e| e.purpose == Purpose::Infill)
+            .collect();
+        assert_eq!((design.len(), infill.len()), (6, 6));
+        // The first infill point is an exploitation step: the minimum of the surrogate of
+        // the design, searched from the design's three best points.
+        let sur = Surrogate::fit(&SurrogateKind::LogMisfit, &design).unwrap();
+        let expect = surrogate_minimum(&|u| sur.misfit(u), &best_points(&design, 3), &|_| true);
+        assert_eq!(infill[0].unit, expect);
+        // EI only: the first infill point differs; both searches find the bowl's bottom.
+        let ei = run(0);
+        let best = |o: &SearchOutcome| {
+            o.evaluations
+                .iter()
+                .filter(|e| e.purpose != Purpose::Optimum)
+                .filter_map(|e| e.misfit)
+                .fold(f64::INFINITY, f64::min)
+        };
+        assert_ne!(&ei.evaluations[6].unit, &infill[0].unit);
+        assert!(
+            best(&ei) < 0.02 + 0.1f64.powi(2),
+            "EI only: best misfit {}",
+            best(&ei)
+        );
+        assert!(
+            best(&out) < 0.02 + 0.1f64.powi(2),
+            "best misfit {}",
+            best(&out)
+        );
+    }
 }
