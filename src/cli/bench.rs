@@ -18,7 +18,9 @@ use crate::io::scene::Scene;
 use crate::lab::four_point::install_rollers;
 use crate::lab::{self, Rig};
 use crate::solver::grid::pairs_within;
-use crate::solver::{DamagePlastic, Particles, Solver};
+use crate::solver::{
+    BondLaw, DamagePlastic, DamagePlasticFatigue, FatigueParams, Particles, Solver,
+};
 use crate::specimen::packing::spatial_order;
 
 /// Arguments of `cemdem bench`.
@@ -51,6 +53,10 @@ pub struct BenchArgs {
     /// Also write the table as CSV to this file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Step with the fatigue extension of the bond law (seed-paper Paris parameters), as a
+    /// cyclic test does, instead of the plain damage–plasticity law of a monotonic test
+    #[arg(long)]
+    pub fatigue: bool,
     /// Internal: measure one case in this process and print it as one JSON line.
     #[arg(long, hide = true)]
     pub child: bool,
@@ -81,11 +87,23 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
         let target = a.discs.first().copied();
         let case = super::with_threads(t, || {
             let t_setup = Instant::now();
-            let solver = match &a.disc_file {
-                Some(f) => peer_beam(&scene, f, a.bond_factor)?,
-                None => scaled_beam(&scene, target)?,
-            };
-            measure(solver, t_setup, a.steps, a.repeats, t)
+            let params = scene.cohesive_params();
+            if a.fatigue {
+                let fatigue = FatigueParams::seed_paper();
+                let law = DamagePlasticFatigue { params, fatigue };
+                let solver = match &a.disc_file {
+                    Some(f) => peer_beam(&scene, f, a.bond_factor, law)?,
+                    None => scaled_beam(&scene, target, law)?,
+                };
+                measure(solver, t_setup, a.steps, a.repeats, t)
+            } else {
+                let law = DamagePlastic { params };
+                let solver = match &a.disc_file {
+                    Some(f) => peer_beam(&scene, f, a.bond_factor, law)?,
+                    None => scaled_beam(&scene, target, law)?,
+                };
+                measure(solver, t_setup, a.steps, a.repeats, t)
+            }
         })
         .map_err(Error::Other)??;
         println!(
@@ -95,8 +113,9 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
         return Ok(());
     }
     println!(
-        "scene {}; {} steps × {} repeats, median; one process per case",
+        "scene {}{}; {} steps × {} repeats, median; one process per case",
         a.scene.display(),
+        if a.fatigue { ", fatigue law" } else { "" },
         a.steps,
         a.repeats
     );
@@ -162,6 +181,9 @@ fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case
         .arg(format!("--repeats={}", a.repeats))
         .arg(format!("--threads={}", rayon_threads(threads)))
         .arg(format!("--bond-factor={}", a.bond_factor));
+    if a.fatigue {
+        cmd.arg("--fatigue");
+    }
     if let Some(f) = &a.disc_file {
         cmd.arg("--disc-file").arg(f);
     }
@@ -212,7 +234,11 @@ fn scale_for(scene: &Scene, target: usize) -> Result<f64, Error> {
 }
 
 /// Packs and installs the scene's beam, scaled to about `target` discs.
-fn scaled_beam(scene: &Scene, target: Option<usize>) -> Result<Solver<DamagePlastic>, Error> {
+fn scaled_beam<L: BondLaw>(
+    scene: &Scene,
+    target: Option<usize>,
+    law: L,
+) -> Result<Solver<L>, Error> {
     let mut scene = scene.clone();
     if let Some(n) = target {
         let s = scale_for(&scene, n)?;
@@ -220,9 +246,6 @@ fn scaled_beam(scene: &Scene, target: Option<usize>) -> Result<Solver<DamagePlas
         scene.file.specimen.depth_mm *= s;
         scene.file.test.scale_spans(s);
     }
-    let law = DamagePlastic {
-        params: scene.cohesive_params(),
-    };
     Ok(lab::prepare(&scene, law)?.solver)
 }
 
@@ -272,7 +295,12 @@ fn read_discs(path: &Path) -> Result<Discs, Error> {
 
 /// The discs of a peer-benchmark file, bonded by the peer's rule, in the peer's rig, with the
 /// scene's material (the cost of a step does not depend on the parameter values).
-fn peer_beam(scene: &Scene, path: &Path, factor: f64) -> Result<Solver<DamagePlastic>, Error> {
+fn peer_beam<L: BondLaw>(
+    scene: &Scene,
+    path: &Path,
+    factor: f64,
+    law: L,
+) -> Result<Solver<L>, Error> {
     let (x, y, r) = read_discs(path)?;
     let r_max = r.iter().cloned().fold(0.0, f64::max);
     let (x, y, r) = spatial_order(&x, &y, &r, 4.0 * r_max);
@@ -287,9 +315,6 @@ fn peer_beam(scene: &Scene, path: &Path, factor: f64) -> Result<Solver<DamagePla
     let thickness = f.specimen.thickness_mm * 1e-3;
     let particles = Particles::from_discs(&x, &y, &r, 2500.0, thickness);
     let numerics = lab::scene_numerics(scene);
-    let law = DamagePlastic {
-        params: scene.cohesive_params(),
-    };
     let mut solver = Solver::new(law, particles, &pairs, numerics);
     let extent = |c: &[f64]| {
         let hi = c
@@ -318,8 +343,8 @@ fn peer_beam(scene: &Scene, path: &Path, factor: f64) -> Result<Solver<DamagePla
 }
 
 /// Loads the beam a little and times the step.
-fn measure(
-    mut solver: Solver<DamagePlastic>,
+fn measure<L: BondLaw>(
+    mut solver: Solver<L>,
     t_setup: Instant,
     steps: u64,
     repeats: usize,

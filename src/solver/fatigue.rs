@@ -144,14 +144,26 @@ impl BondLaw for DamagePlasticFatigue {
     ) -> Stress {
         let s = update_bond(&self.params, kn, u_n, u_s, st);
         let r0 = loading_level(&self.params, s.sigma, s.tau);
-        let r = r0 / (1.0 - st.damage);
         let seq = r0 * self.params.tensile_strength;
-        if r > f.r_max {
-            f.r_max = r;
-            f.peak = (s.sigma, s.tau);
+        // r = r0 / (1 − D) is needed only when it may beat the cycle's peak: a division
+        // skipped in most steps. The pre-check errs towards dividing (its margin is far above
+        // rounding), so the peak is the same, to the bit, as dividing in every step.
+        let intact = 1.0 - st.damage;
+        if r0 >= f.r_max * intact * (1.0 - 1e-9) {
+            let r = r0 / intact;
+            if r > f.r_max {
+                f.r_max = r;
+                f.peak = (s.sigma, s.tau);
+            }
         }
-        f.seq_max = f.seq_max.max(seq);
-        f.seq_min = f.seq_min.min(seq);
+        // Compare-and-select (one instruction each) instead of f64::max/min, whose NaN rules
+        // cost a few more; the same values for the finite stresses of a running bond.
+        if seq > f.seq_max {
+            f.seq_max = seq;
+        }
+        if seq < f.seq_min {
+            f.seq_min = seq;
+        }
         f.yielded |= s.plastic;
         s
     }

@@ -81,11 +81,18 @@ impl<L: BondLaw> Solver<L> {
                     // scatter in list order, as before.
                     let mut kin = [PairKinematics::default(); BLOCK];
                     for (bb, eb) in b.chunks_mut(BLOCK).zip(e.chunks_mut(BLOCK)) {
-                        for (k, bond) in kin.iter_mut().zip(bb.iter()) {
-                            *k = pair_kinematics(ctx.p, bond.i as usize, bond.j as usize, dt);
+                        // Index loops over slices cut to one length: no bounds checks, and
+                        // less loop overhead than a three-way zip.
+                        let n = bb.len();
+                        let (kin, eb) = (&mut kin[..n], &mut eb[..n]);
+                        for k in 0..n {
+                            let (i, j) = (bb[k].i as usize, bb[k].j as usize);
+                            kin[k] = pair_kinematics(ctx.p, i, j, dt);
                         }
-                        for ((bond, extra), k) in bb.iter_mut().zip(eb).zip(&kin) {
-                            let f = bond_force(ctx.law, bond, extra, k, step, ctx.bending);
+                        for k in 0..n {
+                            let bond = &mut bb[k];
+                            let f =
+                                bond_force(ctx.law, bond, &mut eb[k], &kin[k], step, ctx.bending);
                             acc.add(bond.i, bond.j, &f);
                         }
                     }
