@@ -71,20 +71,6 @@ impl Slabs {
     }
 }
 
-/// Splits `v` at the given increasing cut points (absolute indices into `v`).
-pub fn pieces<T>(mut v: &mut [T], cuts: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
-    let mut out = Vec::new();
-    let mut pos = 0;
-    for c in cuts {
-        let (a, b) = v.split_at_mut(c - pos);
-        out.push(a);
-        v = b;
-        pos = c;
-    }
-    out.push(v);
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,7 +7,7 @@ use super::cohesive::update_friction;
 use super::kinematics::{PairKinematics, pair_force, pair_kinematics};
 use super::law::BondLaw;
 use super::particles::Particles;
-use super::slabs::{Slabs, pieces};
+use super::slabs::Slabs;
 use super::{Solver, bond_area};
 
 /// Pairs or discs per rayon task; each task is a plain loop over contiguous slices.
@@ -37,70 +37,33 @@ impl<L: BondLaw> Solver<L> {
         //      parallel, then odd slabs (see `slabs.rs` for why this is deterministic).
         let sl = &self.slabs;
         let ns = sl.len();
+        let c = &mut self.contacts;
         for parity in 0..2 {
-            let bonds = pieces(&mut self.bonds, (1..ns).map(|s| sl.bonds[s]));
-            let extras = pieces(&mut self.extras, (1..ns).map(|s| sl.bonds[s]));
-            let c = &mut self.contacts;
-            let cpairs = (0..ns).map(|s| &c.pairs[sl.contacts[s]..sl.contacts[s + 1]]);
-            let cshear = pieces(&mut c.shear, (1..ns).map(|s| sl.contacts[s]));
-            let cslip = pieces(&mut c.slip, (1..ns).map(|s| sl.contacts[s]));
-            // Force windows [start[s], start[s + 2]) for the slabs of this parity.
-            let cuts = || {
-                (1..ns)
-                    .filter(move |s| s % 2 == parity)
-                    .map(|s| sl.start[s])
+            if parity >= ns {
+                break;
+            }
+            // The slabs of this parity, as "units" u = 0.. (slab s = parity + 2u), each with
+            // its force window [start[s], start[s + 2]): contiguous and disjoint, so split
+            // recursively with `split_at_mut` and `rayon::join` (no allocation in the step).
+            let pass = SlabPass {
+                ctx: &ctx,
+                sl,
+                parity,
+                step,
             };
-            let windows = pieces(&mut self.force, cuts()).into_iter().skip(parity);
-            let work: Vec<_> = bonds
-                .into_iter()
-                .zip(extras)
-                .zip(cpairs)
-                .zip(cshear)
-                .zip(cslip)
-                .enumerate()
-                .filter(|(s, _)| s % 2 == parity)
-                .zip(windows)
-                .map(|((s, ((((b, e), cp), csh), csl)), f)| {
-                    (
-                        Window {
-                            off: sl.start[s],
-                            f,
-                        },
-                        b,
-                        e,
-                        cp,
-                        csh,
-                        csl,
-                    )
-                })
-                .collect();
-            work.into_par_iter()
-                .for_each(|(mut acc, b, e, cp, csh, csl)| {
-                    // Blocks: first the kinematics of BLOCK bonds (independent square
-                    // roots and divisions the core can overlap), then their laws and the
-                    // scatter in list order, as before.
-                    let mut kin = [PairKinematics::default(); BLOCK];
-                    for (bb, eb) in b.chunks_mut(BLOCK).zip(e.chunks_mut(BLOCK)) {
-                        // Index loops over slices cut to one length: no bounds checks, and
-                        // less loop overhead than a three-way zip.
-                        let n = bb.len();
-                        let (kin, eb) = (&mut kin[..n], &mut eb[..n]);
-                        for k in 0..n {
-                            let (i, j) = (bb[k].i as usize, bb[k].j as usize);
-                            kin[k] = pair_kinematics(ctx.p, i, j, dt);
-                        }
-                        for k in 0..n {
-                            let bond = &mut bb[k];
-                            let f =
-                                bond_force(ctx.law, bond, &mut eb[k], &kin[k], step, ctx.bending);
-                            acc.add(bond.i, bond.j, &f);
-                        }
-                    }
-                    for k in 0..cp.len() {
-                        let f = contact_force(&ctx, cp[k], &mut csh[k], &mut csl[k]);
-                        acc.add(cp[k].0, cp[k].1, &f);
-                    }
-                });
+            let s0 = parity;
+            pass.run(
+                0,
+                (ns - parity).div_ceil(2),
+                Pieces {
+                    bonds: &mut self.bonds[sl.bonds[s0]..],
+                    extras: &mut self.extras[sl.bonds[s0]..],
+                    cpairs: &c.pairs[sl.contacts[s0]..],
+                    cshear: &mut c.shear[sl.contacts[s0]..],
+                    cslip: &mut c.slip[sl.contacts[s0]..],
+                    force: &mut self.force[sl.start[s0]..],
+                },
+            );
         }
 
         // 3. Rollers (serial; a handful of discs each) into the external-force array.
@@ -147,6 +110,108 @@ struct PairContext<'a, L> {
     dt: f64,
     bending: bool,
     numerics: super::Numerics,
+}
+
+/// One parity's slab pass over the pair lists.
+struct SlabPass<'a, L> {
+    ctx: &'a PairContext<'a, L>,
+    sl: &'a Slabs,
+    parity: usize,
+    step: u32,
+}
+
+/// The arrays from the first slab of a unit range on (bond, contact and disc indices of
+/// that slab at index 0).
+struct Pieces<'a, E> {
+    bonds: &'a mut [Bond],
+    extras: &'a mut [E],
+    cpairs: &'a [(u32, u32)],
+    cshear: &'a mut [f64],
+    cslip: &'a mut [f64],
+    force: &'a mut [[f64; 3]],
+}
+
+impl<'a, E> Pieces<'a, E> {
+    /// Splits at the first bond, contact and disc of slab `s`, counted from slab `s0`.
+    fn split(self, sl: &Slabs, s0: usize, s: usize) -> (Self, Self) {
+        let at = |v: &[usize]| v[s.min(sl.len())] - v[s0];
+        let (b0, b1) = self.bonds.split_at_mut(at(&sl.bonds));
+        let (e0, e1) = self.extras.split_at_mut(at(&sl.bonds));
+        let (p0, p1) = self.cpairs.split_at(at(&sl.contacts));
+        let (h0, h1) = self.cshear.split_at_mut(at(&sl.contacts));
+        let (l0, l1) = self.cslip.split_at_mut(at(&sl.contacts));
+        let (f0, f1) = self.force.split_at_mut(at(&sl.start));
+        (
+            Pieces {
+                bonds: b0,
+                extras: e0,
+                cpairs: p0,
+                cshear: h0,
+                cslip: l0,
+                force: f0,
+            },
+            Pieces {
+                bonds: b1,
+                extras: e1,
+                cpairs: p1,
+                cshear: h1,
+                cslip: l1,
+                force: f1,
+            },
+        )
+    }
+}
+
+impl<L: BondLaw> SlabPass<'_, L> {
+    /// Processes units `u0..u1`; `pc` starts at the first slab of unit `u0`.
+    fn run(&self, u0: usize, u1: usize, pc: Pieces<'_, L::Extra>) {
+        let slab = |u: usize| self.parity + 2 * u;
+        if u1 - u0 <= 1 {
+            if u1 > u0 {
+                self.slab(slab(u0), pc);
+            }
+            return;
+        }
+        let um = (u0 + u1) / 2;
+        let (left, right) = pc.split(self.sl, slab(u0), slab(um));
+        rayon::join(|| self.run(u0, um, left), || self.run(um, u1, right));
+    }
+
+    /// The pairs of slab `s`, scattered into its force window.
+    fn slab(&self, s: usize, pc: Pieces<'_, L::Extra>) {
+        let (sl, ctx, step, dt) = (self.sl, self.ctx, self.step, self.ctx.dt);
+        let nb = sl.bonds[s + 1] - sl.bonds[s];
+        let nc = sl.contacts[s + 1] - sl.contacts[s];
+        let nd = sl.start[(s + 2).min(sl.len())] - sl.start[s];
+        let (b, e) = (&mut pc.bonds[..nb], &mut pc.extras[..nb]);
+        let (cp, csh, csl) = (&pc.cpairs[..nc], &mut pc.cshear[..nc], &mut pc.cslip[..nc]);
+        let mut acc = Window {
+            off: sl.start[s],
+            f: &mut pc.force[..nd],
+        };
+        // Blocks: first the kinematics of BLOCK bonds (independent square roots and divisions
+        // the core can overlap), then their laws and the scatter in list order.
+        let mut kin = [PairKinematics::default(); BLOCK];
+        for (bb, eb) in b.chunks_mut(BLOCK).zip(e.chunks_mut(BLOCK)) {
+            // Index loops over slices cut to one length: no bounds checks, and less loop
+            // overhead than a three-way zip.
+            let n = bb.len();
+            let (kin, eb) = (&mut kin[..n], &mut eb[..n]);
+            for k in 0..n {
+                let (i, j) = (bb[k].i as usize, bb[k].j as usize);
+                kin[k] = pair_kinematics(ctx.p, i, j, dt);
+            }
+            for k in 0..n {
+                let bond = &mut bb[k];
+                let f = bond_force(ctx.law, bond, &mut eb[k], &kin[k], step, ctx.bending);
+                acc.add(bond.i, bond.j, &f);
+            }
+        }
+        for k in 0..cp.len() {
+            let f = contact_force(ctx, cp[k], &mut csh[k], &mut csl[k]);
+            acc.add(cp[k].0, cp[k].1, &f);
+        }
+    }
 }
 
 /// The force accumulators of discs `off..off + len` (two slabs).
