@@ -3,18 +3,21 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// Euclidean distance of two points (of the unit cube).
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// Smallest pairwise Euclidean distance of a design.
 pub fn min_distance(points: &[Vec<f64>]) -> f64 {
     let mut best = f64::INFINITY;
     for i in 0..points.len() {
         for j in 0..i {
-            let d = points[i]
-                .iter()
-                .zip(&points[j])
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            best = best.min(d);
+            best = best.min(distance(&points[i], &points[j]));
         }
     }
     best

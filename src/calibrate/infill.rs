@@ -4,6 +4,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use statrs::distribution::{Continuous, ContinuousCDF, Normal};
 
+use super::design::distance;
 use super::nm::minimise;
 
 /// Closed-form expected improvement below `f_min` of a normal prediction (μ, σ) (Jones,
@@ -35,16 +36,7 @@ pub fn next_point(
     feasible: &dyn Fn(&[f64]) -> bool,
 ) -> (Vec<f64>, f64) {
     let d = evaluated.first().map_or(1, Vec::len);
-    let too_close = |u: &[f64]| {
-        evaluated.iter().any(|e| {
-            e.iter()
-                .zip(u)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt()
-                < min_gap
-        })
-    };
+    let too_close = |u: &[f64]| evaluated.iter().any(|e| distance(e, u) < min_gap);
     let ei = |u: &[f64]| {
         let u = clamp_unit(u);
         if too_close(&u) || !feasible(&u) {

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::database::{Evaluation, Purpose};
-use super::design::maximin_lhs;
+use super::design::{distance, maximin_lhs};
 use super::emulator::CurveEmulator;
 use super::gp::{Gp, LooReport};
 use super::infill::next_point;
@@ -202,7 +202,7 @@ pub fn search(
             .then(|| best_points(&evals, 3))
             .filter(|starts| !starts.is_empty())
             .map(|starts| surrogate_minimum(&|u| sur.misfit(u), &starts, &feasible))
-            .filter(|u| min_distance(u, &all) > EXPLOIT_MIN_DISTANCE);
+            .filter(|u| nearest_distance(u, &all) > EXPLOIT_MIN_DISTANCE);
         let u = match minimum {
             Some(u) => u,
             None => {
@@ -260,16 +260,10 @@ fn best_points(evals: &[Evaluation], n: usize) -> Vec<Vec<f64>> {
 }
 
 /// Distance (unit cube) from `u` to the nearest of `points` (infinite if there are none).
-fn min_distance(u: &[f64], points: &[Vec<f64>]) -> f64 {
+fn nearest_distance(u: &[f64], points: &[Vec<f64>]) -> f64 {
     points
         .iter()
-        .map(|p| {
-            p.iter()
-                .zip(u)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
+        .map(|p| distance(p, u))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -288,14 +282,7 @@ fn failed_points(evals: &[Evaluation]) -> Vec<Vec<f64>> {
 }
 
 fn near_failure(u: &[f64], failed: &[Vec<f64>]) -> bool {
-    failed.iter().any(|f| {
-        f.iter()
-            .zip(u)
-            .map(|(a, b)| (a - b).powi(2))
-            .sum::<f64>()
-            .sqrt()
-            < FAILURE_RADIUS
-    })
+    failed.iter().any(|f| distance(f, u) < FAILURE_RADIUS)
 }
 
 fn no_surrogate(evals: &[Evaluation]) -> Error {

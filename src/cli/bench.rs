@@ -86,23 +86,18 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
         let t = a.threads.first().copied().unwrap_or(1);
         let target = a.discs.first().copied();
         let case = super::with_threads(t, || {
-            let t_setup = Instant::now();
             let params = scene.cohesive_params();
             if a.fatigue {
                 let fatigue = FatigueParams::seed_paper();
-                let law = DamagePlasticFatigue { params, fatigue };
-                let solver = match &a.disc_file {
-                    Some(f) => peer_beam(&scene, f, a.bond_factor, law)?,
-                    None => scaled_beam(&scene, target, law)?,
-                };
-                measure(solver, t_setup, a.steps, a.repeats, t)
+                child_case_with(
+                    a,
+                    &scene,
+                    DamagePlasticFatigue { params, fatigue },
+                    target,
+                    t,
+                )
             } else {
-                let law = DamagePlastic { params };
-                let solver = match &a.disc_file {
-                    Some(f) => peer_beam(&scene, f, a.bond_factor, law)?,
-                    None => scaled_beam(&scene, target, law)?,
-                };
-                measure(solver, t_setup, a.steps, a.repeats, t)
+                child_case_with(a, &scene, DamagePlastic { params }, target, t)
             }
         })
         .map_err(Error::Other)??;
@@ -168,6 +163,23 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
         write_file(path, csv.as_bytes())?;
     }
     Ok(())
+}
+
+/// Builds the child's beam (a peer disc file, or the scene's beam scaled to `target` discs)
+/// with `law` and times its step.
+fn child_case_with<L: BondLaw>(
+    a: &BenchArgs,
+    scene: &Scene,
+    law: L,
+    target: Option<usize>,
+    threads: usize,
+) -> Result<Case, Error> {
+    let t_setup = Instant::now();
+    let solver = match &a.disc_file {
+        Some(f) => peer_beam(scene, f, a.bond_factor, law)?,
+        None => scaled_beam(scene, target, law)?,
+    };
+    measure(solver, t_setup, a.steps, a.repeats, threads)
 }
 
 /// Runs one case in a child process and parses its JSON line.

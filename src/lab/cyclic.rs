@@ -24,8 +24,10 @@
 //! a contact only stops tiring at that point inside the jump (cheaper, biased).
 //!
 //! Shake-down: when no contact tires or yields for [`SHAKEDOWN_CYCLES`] explicit cycles in a
-//! row, nothing in the bond state can change any more, and the test ends as a runout at
-//! `max_cycles` without simulating the identical remaining cycles (also with ΔN = 1).
+//! row, the beam is taken to have shaken down, and the test ends as a runout at `max_cycles`
+//! (also with ΔN = 1). This is a rule, not a proof: a quiet cycle leaves the bond state as it
+//! was, but the dynamic state differs slightly from one explicit cycle to the next, so a
+//! contact hovering just below ω can tire again later.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -215,7 +217,7 @@ fn apply_jump(s: &mut Solver<DamagePlasticFatigue>, rates: &[CycleRate], jump: f
                 f.reset_cycle(&b.state);
                 return;
             }
-            let exhausted = law.apply_cycles(b.kn, &mut b.state, f, rates[i].rate, jump);
+            let exhausted = law.apply_cycles(b.kn, &mut b.state, f, &rates[i], jump);
             if exhausted || b.state.damage >= law.params.break_damage {
                 b.break_now(step);
             }
@@ -312,8 +314,8 @@ pub fn run_cyclic(
         // extrapolating its increments over-predicts damage.
         let settling = last_jump > 1.0;
         // Shake-down: when no bond has tired or yielded for SHAKEDOWN_CYCLES explicit cycles in
-        // a row, the bond state no longer changes and every later cycle repeats the last one.
-        // The test then jumps to max_cycles: a runout, exactly.
+        // a row, the test jumps to max_cycles and ends as a runout (a rule; see the module
+        // docs).
         if explicit >= prog.warmup_cycles.max(1) && rate_max <= 0.0 {
             quiet += 1;
         } else {

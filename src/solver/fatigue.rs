@@ -250,10 +250,11 @@ impl DamagePlasticFatigue {
     }
 
     /// Applies `cycles` cycles after an explicit one and resets the cycle's extremes
-    /// (contact_model.md §5.4–5.6). A fatigue cycle gets `cycles` Paris increments at `rate`
-    /// (from [`Self::cycle_rate`]), or fewer if its peak loading level is falling: then only
-    /// the cycles until the level, extrapolated linearly from the previous explicit cycle,
-    /// reaches the fatigue criterion ω (at least one), because below ω the bond stops tiring.
+    /// (contact_model.md §5.4–5.6). `c` is the bond's [`Self::cycle_rate`] of that cycle. A
+    /// fatigue cycle gets `cycles` Paris increments at `c.rate`, or fewer if its peak loading
+    /// level is falling: then only the `c.cycles_to_omega` cycles until the level,
+    /// extrapolated linearly from the previous explicit cycle, reaches the fatigue criterion
+    /// ω, because below ω the bond stops tiring.
     /// The fatigue damage increment is converted to an
     /// irreversible displacement along the flow direction at the cycle's peak stress, which
     /// enters κ through the same law as plastic flow, so D = 1 − (1 − D_static)(1 − D_f). A
@@ -271,7 +272,7 @@ impl DamagePlasticFatigue {
         kn: f64,
         st: &mut BondState,
         f: &mut FatigueState,
-        rate: f64,
+        c: &CycleRate,
         cycles: f64,
     ) -> bool {
         let mut exhausted = false;
@@ -301,9 +302,9 @@ impl DamagePlasticFatigue {
             st.plastic_normal += k * (st.plastic_normal - f.start[2]);
             st.plastic_shear += k * (st.plastic_shear - f.start[3]);
             st.damage = 1.0 - (-st.kappa).exp();
-        } else if rate > 0.0 && cycles > 0.0 {
-            let tiring = cycles.min(self.cycles_to_omega(f));
-            exhausted = self.paris_increment(kn, st, f, rate, tiring);
+        } else if c.rate > 0.0 && cycles > 0.0 {
+            let tiring = cycles.min(c.cycles_to_omega);
+            exhausted = self.paris_increment(kn, st, f, c.rate, tiring);
         }
         f.previous_ratchet = (ratchet, cycles);
         f.previous_level = (f.r_max, cycles);
@@ -323,39 +324,37 @@ impl DamagePlasticFatigue {
         cycles: f64,
     ) -> bool {
         let mut exhausted = false;
-        {
-            let p = &self.params;
-            let old = f.fatigue_damage;
-            let mut new = old + rate * cycles;
-            if new >= 1.0 - 1e-12 {
-                new = 1.0 - 1e-12;
-                exhausted = true;
-            }
-            let dkappa = ((1.0 - old) / (1.0 - new)).ln();
-            // Flow direction at the cycle's peak, in effective stresses (as in the return map).
-            let (_, tau) = f.peak;
-            let tau_eff = tau / (1.0 - st.damage);
-            let m_tau = tau_eff / (tau_eff * tau_eff + p.a0 * p.a0).sqrt();
-            let norm = (p.tan_dilation * p.tan_dilation + m_tau * m_tau).sqrt();
-            let (ms, mt) = (p.tan_dilation / norm, m_tau / norm);
-            let c_n = ms.max(0.0) / p.softening_normal;
-            let dlambda = dkappa / (c_n + mt.abs() / p.softening_shear);
-            // Elastic opening at the cycle's peak (before this increment's damage).
-            let k_sec = (1.0 - st.damage) * kn;
-            let (sigma, _) = f.peak;
-            let open_n = (sigma / k_sec).max(0.0);
-            let open_s = (tau / (k_sec / p.stiffness_ratio)).abs();
-            let du_n = (dlambda * ms).clamp(-open_n, open_n);
-            let du_s = (dlambda * mt).clamp(-open_s, open_s);
-            st.plastic_normal += du_n;
-            st.plastic_shear += du_s;
-            st.kappa += dkappa;
-            st.kappa_normal += dlambda * c_n;
-            st.damage = 1.0 - (-st.kappa).exp();
-            f.fatigue_damage = new;
-            f.fatigue_displacement.0 += du_n;
-            f.fatigue_displacement.1 += du_s;
+        let p = &self.params;
+        let old = f.fatigue_damage;
+        let mut new = old + rate * cycles;
+        if new >= 1.0 - 1e-12 {
+            new = 1.0 - 1e-12;
+            exhausted = true;
         }
+        let dkappa = ((1.0 - old) / (1.0 - new)).ln();
+        // Flow direction at the cycle's peak, in effective stresses (as in the return map).
+        let (_, tau) = f.peak;
+        let tau_eff = tau / (1.0 - st.damage);
+        let m_tau = tau_eff / (tau_eff * tau_eff + p.a0 * p.a0).sqrt();
+        let norm = (p.tan_dilation * p.tan_dilation + m_tau * m_tau).sqrt();
+        let (ms, mt) = (p.tan_dilation / norm, m_tau / norm);
+        let c_n = ms.max(0.0) / p.softening_normal;
+        let dlambda = dkappa / (c_n + mt.abs() / p.softening_shear);
+        // Elastic opening at the cycle's peak (before this increment's damage).
+        let k_sec = (1.0 - st.damage) * kn;
+        let (sigma, _) = f.peak;
+        let open_n = (sigma / k_sec).max(0.0);
+        let open_s = (tau / (k_sec / p.stiffness_ratio)).abs();
+        let du_n = (dlambda * ms).clamp(-open_n, open_n);
+        let du_s = (dlambda * mt).clamp(-open_s, open_s);
+        st.plastic_normal += du_n;
+        st.plastic_shear += du_s;
+        st.kappa += dkappa;
+        st.kappa_normal += dlambda * c_n;
+        st.damage = 1.0 - (-st.kappa).exp();
+        f.fatigue_damage = new;
+        f.fatigue_displacement.0 += du_n;
+        f.fatigue_displacement.1 += du_s;
         exhausted
     }
 }
@@ -428,7 +427,7 @@ mod tests {
                     "rate {} vs {rho}",
                     c.rate
                 );
-                l.apply_cycles(KN, &mut st, &mut f, c.rate, 1.0);
+                l.apply_cycles(KN, &mut st, &mut f, &c, 1.0);
                 // Damage composition: no static damage before yield, so D = D_f.
                 assert!((st.damage - f.fatigue_damage).abs() < 1e-9);
                 n += 1;
@@ -462,7 +461,7 @@ mod tests {
                 .floor()
                 .min(c.cycles_to_yield.floor())
                 .max(1.0);
-            l.apply_cycles(KN, &mut st, &mut f, c.rate, jump);
+            l.apply_cycles(KN, &mut st, &mut f, &c, jump);
             n += jump;
         }
         assert!((n - expected).abs() <= 1.0, "{n} vs {expected}");
@@ -485,14 +484,14 @@ mod tests {
             "{}",
             c.cycles_to_omega
         );
-        l.apply_cycles(KN, &mut st, &mut f, c.rate, 100.0);
+        l.apply_cycles(KN, &mut st, &mut f, &c, 100.0);
         assert!((f.fatigue_damage / (5.0 * c.rate) - 1.0).abs() < 1e-9);
         assert_eq!(f.previous_level, (0.86, 100.0));
         // Without a falling level the whole jump tires the bond.
         let (mut st, mut f) = (BondState::default(), FatigueState::default());
         let c = tension_cycle(&l, &mut st, &mut f, 0.86 * l.params.tensile_strength);
         assert_eq!(c.cycles_to_omega, f64::INFINITY);
-        l.apply_cycles(KN, &mut st, &mut f, c.rate, 100.0);
+        l.apply_cycles(KN, &mut st, &mut f, &c, 100.0);
         assert!((f.fatigue_damage / (100.0 * c.rate) - 1.0).abs() < 1e-9);
     }
 
@@ -523,7 +522,7 @@ mod tests {
         for _ in 0..1000 {
             let c = tension_cycle(&l, &mut st, &mut f, 0.83 * l.params.tensile_strength);
             assert_eq!(c.rate, 0.0);
-            l.apply_cycles(KN, &mut st, &mut f, c.rate, 1.0);
+            l.apply_cycles(KN, &mut st, &mut f, &c, 1.0);
         }
         assert_eq!(st.damage, 0.0);
         assert_eq!(f.fatigue_damage, 0.0);
@@ -557,7 +556,7 @@ mod tests {
         let (k1, up1) = (st.kappa, st.plastic_normal);
         assert!(f.yielded && k1 > 0.0);
         // Without an earlier ratcheting cycle, one skipped cycle is extrapolated.
-        l.apply_cycles(KN, &mut st, &mut f, 0.0, 10.0);
+        l.apply_cycles(KN, &mut st, &mut f, &CycleRate::none(), 10.0);
         assert!((st.kappa / (2.0 * k1) - 1.0).abs() < 1e-12);
         assert!((st.plastic_normal / (2.0 * up1) - 1.0).abs() < 1e-12);
         assert!(!f.yielded && f.start[0] == st.kappa);
@@ -566,7 +565,7 @@ mod tests {
         let (k2, d2) = (st.kappa, 0.5 * k1 * 0.5f64.powf(9.0));
         st.kappa += d2;
         f.yielded = true;
-        l.apply_cycles(KN, &mut st, &mut f, 0.0, 5.0);
+        l.apply_cycles(KN, &mut st, &mut f, &CycleRate::none(), 5.0);
         let q = (d2 / k1).powf(1.0 / 10.0);
         let sum = q + q * q + q.powi(3) + q.powi(4);
         assert!(((st.kappa - k2) / (d2 * (1.0 + sum)) - 1.0).abs() < 1e-9);
@@ -577,7 +576,7 @@ mod tests {
         let l = law();
         let (mut st, mut f) = (BondState::default(), FatigueState::default());
         let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
-        l.apply_cycles(KN, &mut st, &mut f, c.rate, 100.0);
+        l.apply_cycles(KN, &mut st, &mut f, &c, 100.0);
         assert!(f.fatigue_displacement.0 > 0.0);
         assert!((st.plastic_normal - f.fatigue_displacement.0).abs() < 1e-18);
         // In pure tension the flow is pure opening, so κ = u^f / u_n^c exactly.

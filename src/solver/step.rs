@@ -10,7 +10,8 @@ use super::particles::Particles;
 use super::slabs::Slabs;
 use super::{Solver, bond_area};
 
-/// Pairs or discs per rayon task; each task is a plain loop over contiguous slices.
+/// Discs per rayon task of the integration pass; each task is a plain loop over contiguous
+/// slices.
 const CHUNK: usize = 2048;
 
 /// Bonds whose kinematics are computed together before their laws run.
@@ -28,6 +29,7 @@ impl<L: BondLaw> Solver<L> {
         let ctx = PairContext {
             law: &self.law,
             p: &self.particles,
+            step,
             dt,
             bending: self.numerics.bond_bending,
             numerics: self.numerics,
@@ -49,19 +51,18 @@ impl<L: BondLaw> Solver<L> {
                 ctx: &ctx,
                 sl,
                 parity,
-                step,
             };
-            let s0 = parity;
+            // The first slab of this parity is slab `parity`.
             pass.run(
                 0,
                 (ns - parity).div_ceil(2),
                 Pieces {
-                    bonds: &mut self.bonds[sl.bonds[s0]..],
-                    extras: &mut self.extras[sl.bonds[s0]..],
-                    cpairs: &c.pairs[sl.contacts[s0]..],
-                    cshear: &mut c.shear[sl.contacts[s0]..],
-                    cslip: &mut c.slip[sl.contacts[s0]..],
-                    force: &mut self.force[sl.start[s0]..],
+                    bonds: &mut self.bonds[sl.bonds[parity]..],
+                    extras: &mut self.extras[sl.bonds[parity]..],
+                    cpairs: &c.pairs[sl.contacts[parity]..],
+                    cshear: &mut c.shear[sl.contacts[parity]..],
+                    cslip: &mut c.slip[sl.contacts[parity]..],
+                    force: &mut self.force[sl.start[parity]..],
                 },
             );
         }
@@ -107,6 +108,8 @@ impl<L: BondLaw> Solver<L> {
 struct PairContext<'a, L> {
     law: &'a L,
     p: &'a Particles,
+    /// Step index, for the crack and break records of bonds.
+    step: u32,
     dt: f64,
     bending: bool,
     numerics: super::Numerics,
@@ -117,7 +120,6 @@ struct SlabPass<'a, L> {
     ctx: &'a PairContext<'a, L>,
     sl: &'a Slabs,
     parity: usize,
-    step: u32,
 }
 
 /// The arrays from the first slab of a unit range on (bond, contact and disc indices of
@@ -166,20 +168,20 @@ impl<L: BondLaw> SlabPass<'_, L> {
     /// Processes units `u0..u1`; `pc` starts at the first slab of unit `u0`.
     fn run(&self, u0: usize, u1: usize, pc: Pieces<'_, L::Extra>) {
         let slab = |u: usize| self.parity + 2 * u;
-        if u1 - u0 <= 1 {
-            if u1 > u0 {
-                self.slab(slab(u0), pc);
+        match u1 - u0 {
+            0 => {}
+            1 => self.slab(slab(u0), pc),
+            _ => {
+                let um = (u0 + u1) / 2;
+                let (left, right) = pc.split(self.sl, slab(u0), slab(um));
+                rayon::join(|| self.run(u0, um, left), || self.run(um, u1, right));
             }
-            return;
         }
-        let um = (u0 + u1) / 2;
-        let (left, right) = pc.split(self.sl, slab(u0), slab(um));
-        rayon::join(|| self.run(u0, um, left), || self.run(um, u1, right));
     }
 
     /// The pairs of slab `s`, scattered into its force window.
     fn slab(&self, s: usize, pc: Pieces<'_, L::Extra>) {
-        let (sl, ctx, step, dt) = (self.sl, self.ctx, self.step, self.ctx.dt);
+        let (sl, ctx, step, dt) = (self.sl, self.ctx, self.ctx.step, self.ctx.dt);
         let nb = sl.bonds[s + 1] - sl.bonds[s];
         let nc = sl.contacts[s + 1] - sl.contacts[s];
         let nd = sl.start[(s + 2).min(sl.len())] - sl.start[s];
