@@ -45,6 +45,10 @@ pub struct CalibrateArgs {
     /// Benchmark: Nelder–Mead starts (the centre of the bounds, then seeded random points).
     #[arg(long, default_value_t = 3)]
     pub direct_starts: usize,
+    /// Benchmark: parameter points each Nelder–Mead start may evaluate (default: the
+    /// surrogate search's own budget).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=10_000))]
+    pub direct_budget: Option<u64>,
 }
 
 /// Executes `cemdem calibrate`.
@@ -136,7 +140,7 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
             );
         }
         if a.direct_nelder_mead {
-            let budget = s.monotonic.points;
+            let budget = a.direct_budget.map_or(s.monotonic.points, |b| b as usize);
             let db = Database::open(&out, false)?;
             let show = |v: Option<usize>| {
                 v.map_or(format!("not within {budget} points"), |n| format!("{n} DEM runs"))

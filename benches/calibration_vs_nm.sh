@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Calibration benchmark over several calibration seeds: DEM runs until the stage-1 misfit first
+# reaches the target (5 %), for the surrogate search and for argmin's Nelder–Mead run directly
+# on the DEM (three starts each), with the same data, packings, fidelity and specimens.
+#
+#   benches/calibration_vs_nm.sh [campaign] [seeds] [nm_budget_points] [out_dir]
+#
+# Defaults: calibrations/twin_small_monotonic_lhs8.toml, seeds 2026..2030, a Nelder–Mead
+# budget of 51 parameter points per start, reports/calibration/benchmark_seeds. Run from the
+# repository root. Each seed writes a campaign copy with that `seed` (it sets the calibration
+# packings, the design and the Nelder–Mead random starts) and runs
+# `cemdem calibrate <copy> --out <dir>/seed_<s> --direct-nelder-mead --direct-budget <b>`.
+# The table goes to stdout and to <dir>/runs_to_target.csv. About 1–2 min per seed on 2 cores.
+# Each seed's folder keeps summary.json, direct_nelder_mead.json and calibrated.toml; the run
+# database and the figures are deleted unless KEEP_ALL=1.
+set -euo pipefail
+campaign="${1:-calibrations/twin_small_monotonic_lhs8.toml}"
+seeds="${2:-2026,2027,2028,2029,2030}"
+budget="${3:-51}"
+out="${4:-reports/calibration/benchmark_seeds}"
+[ -f "$campaign" ] || { echo "campaign $campaign not found (run from the repository root)" >&2; exit 2; }
+grep -q '^seed *= *[0-9]*' "$campaign" || { echo "$campaign has no top-level 'seed = N' line" >&2; exit 2; }
+cargo build --release --quiet
+mkdir -p "$out"
+dir="$(dirname "$campaign")"
+csv="$out/runs_to_target.csv"
+echo "seed,surrogate_runs_to_target,nm_centre,nm_random_1,nm_random_2,nm_median,ratio_nm_median_to_surrogate,surrogate_misfit,surrogate_misfit_fresh" > "$csv"
+for s in ${seeds//,/ }; do
+  # The copy sits beside the original so its relative data paths still resolve.
+  copy="$dir/.bench_seed_$s.toml"
+  sed "s/^seed *= *[0-9]*/seed = $s/" "$campaign" > "$copy"
+  target/release/cemdem calibrate "$copy" --out "$out/seed_$s" --fresh --direct-nelder-mead \
+    --direct-budget "$budget" > "$out/seed_$s.log" 2>&1 || { rm -f "$copy"; echo "seed $s failed: see $out/seed_$s.log" >&2; exit 1; }
+  rm -f "$copy"
+  if [ "${KEEP_ALL:-0}" != 1 ]; then
+    (cd "$out/seed_$s" && rm -f evaluations.jsonl* ./*.svg index.html grading.csv)
+  fi
+  python3 - "$out/seed_$s" "$s" >> "$csv" <<'PY'
+import json, sys
+d, s = sys.argv[1], sys.argv[2]
+nm = json.load(open(d + "/direct_nelder_mead.json"))
+m = json.load(open(d + "/summary.json"))["monotonic"]
+sur = nm["surrogate_dem_runs_to_target"]
+starts = [st["dem_runs_to_target"] for st in nm["starts"]]
+med = nm["median_dem_runs_to_target"]
+fmt = lambda v: "" if v is None else str(v)
+ratio = "" if (sur is None or med is None) else f"{med / sur:.2f}"
+print(",".join([s, fmt(sur)] + [fmt(v) for v in (starts + [None] * 3)[:3]] +
+               [fmt(med), ratio, f"{m['misfit_calibration_packings']:.4f}", f"{m['misfit_fresh_packings']:.4f}"]))
+PY
+  tail -n 1 "$csv"
+done
+python3 - "$csv" "$budget" <<'PY'
+import csv, statistics, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+inf = float("inf")
+val = lambda v: inf if v == "" else float(v)
+sur = [val(r["surrogate_runs_to_target"]) for r in rows]
+nm = [val(r["nm_median"]) for r in rows]
+print(f"{len(rows)} seeds; Nelder–Mead budget {sys.argv[2]} points per start (a blank: not within it)")
+print(f"median DEM runs to the target: surrogate {statistics.median(sur):g}, Nelder–Mead (median start) {statistics.median(nm):g}")
+ratios = [n / s for n, s in zip(nm, sur)]
+print(f"ratio of the medians {statistics.median(nm) / statistics.median(sur):.2f}; median of the per-seed ratios {statistics.median(ratios):.2f}")
+PY
