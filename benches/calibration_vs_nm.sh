@@ -25,12 +25,15 @@ mkdir -p "$out"
 dir="$(dirname "$campaign")"
 csv="$out/runs_to_target.csv"
 echo "seed,surrogate_runs_to_target,nm_centre,nm_random_1,nm_random_2,nm_median,ratio_nm_median_to_surrogate,surrogate_misfit,surrogate_misfit_fresh" > "$csv"
+copy=""
+# The campaign copy is removed however the script ends (a failed seed, Ctrl-C).
+trap 'rm -f "$copy"' EXIT
 for s in ${seeds//,/ }; do
   # The copy sits beside the original so its relative data paths still resolve.
   copy="$dir/.bench_seed_$s.toml"
   sed "s/^seed *= *[0-9]*/seed = $s/" "$campaign" > "$copy"
   target/release/cemdem calibrate "$copy" --out "$out/seed_$s" --fresh --direct-nelder-mead \
-    --direct-budget "$budget" > "$out/seed_$s.log" 2>&1 || { rm -f "$copy"; echo "seed $s failed: see $out/seed_$s.log" >&2; exit 1; }
+    --direct-budget "$budget" > "$out/seed_$s.log" 2>&1 || { echo "seed $s failed: see $out/seed_$s.log" >&2; exit 1; }
   rm -f "$copy"
   if [ "${KEEP_ALL:-0}" != 1 ]; then
     (cd "$out/seed_$s" && rm -f evaluations.jsonl* ./*.svg index.html grading.csv)
