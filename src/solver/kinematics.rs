@@ -25,11 +25,14 @@ pub struct PairKinematics {
 
 /// Computes the pair kinematics; the shear increment uses the half-step velocities, i.e. the
 /// displacement of the last position update: `du_s = ((v_j − v_i)·t − (ω_i l_i + ω_j l_j)) Δt`.
+///
+/// # Safety
+/// `i` and `j` must be less than `p.len()` (all arrays of `Particles` have that length): the
+/// step checks each pair once against its slab's window instead of twelve checks here.
 #[inline(always)]
-pub fn pair_kinematics(p: &Particles, i: usize, j: usize, dt: f64) -> PairKinematics {
-    assert!(i.max(j) < p.len());
-    // SAFETY: i and j are in bounds (checked above, once, instead of twelve checks below);
-    // all arrays of `Particles` have the same length.
+pub unsafe fn pair_kinematics(p: &Particles, i: usize, j: usize, dt: f64) -> PairKinematics {
+    debug_assert!(i.max(j) < p.len());
+    // SAFETY: the caller's contract.
     let g = |v: &Vec<f64>, k: usize| unsafe { *v.get_unchecked(k) };
     let dx = g(&p.x, j) - g(&p.x, i);
     let dy = g(&p.y, j) - g(&p.y, i);

@@ -13,6 +13,7 @@ pub mod contacts;
 pub mod energy;
 pub mod fatigue;
 pub mod grid;
+mod integrate;
 pub mod kinematics;
 pub mod law;
 pub mod material;

@@ -1,18 +1,13 @@
 //! One leapfrog step: pair forces scattered slab by slab, rollers, integration.
 
-use rayon::prelude::*;
-
 use super::bonds::{Bond, CRACK_DAMAGE, PairForce};
 use super::cohesive::update_friction;
+use super::integrate::integrate;
 use super::kinematics::{PairKinematics, pair_force, pair_kinematics};
 use super::law::BondLaw;
 use super::particles::Particles;
 use super::slabs::Slabs;
 use super::{Solver, bond_area};
-
-/// Discs per rayon task of the integration pass; each task is a plain loop over contiguous
-/// slices.
-const CHUNK: usize = 2048;
 
 /// Bonds whose kinematics are computed together before their laws run.
 const BLOCK: usize = 16;
@@ -187,8 +182,12 @@ impl<L: BondLaw> SlabPass<'_, L> {
         let nd = sl.start[(s + 2).min(sl.len())] - sl.start[s];
         let (b, e) = (&mut pc.bonds[..nb], &mut pc.extras[..nb]);
         let (cp, csh, csl) = (&pc.cpairs[..nc], &mut pc.cshear[..nc], &mut pc.cslip[..nc]);
+        let off = sl.start[s];
+        // Every disc index used below is checked against this window once, in the kinematics
+        // loop; the window itself lies inside the disc arrays.
+        assert!(off + nd <= ctx.p.len());
         let mut acc = Window {
-            off: sl.start[s],
+            off,
             f: &mut pc.force[..nd],
         };
         // Blocks: first the kinematics of BLOCK bonds (independent square roots and divisions
@@ -201,17 +200,23 @@ impl<L: BondLaw> SlabPass<'_, L> {
             let (kin, eb) = (&mut kin[..n], &mut eb[..n]);
             for k in 0..n {
                 let (i, j) = (bb[k].i as usize, bb[k].j as usize);
-                kin[k] = pair_kinematics(ctx.p, i, j, dt);
+                acc.check(i, j);
+                // SAFETY: i and j lie in the window (checked above), inside the disc arrays.
+                kin[k] = unsafe { pair_kinematics(ctx.p, i, j, dt) };
             }
             for k in 0..n {
                 let bond = &mut bb[k];
                 let f = bond_force(ctx.law, bond, &mut eb[k], &kin[k], step, ctx.bending);
-                acc.add(bond.i, bond.j, &f);
+                // SAFETY: the pair was checked against the window in the kinematics loop.
+                unsafe { acc.add(bond.i, bond.j, &f) };
             }
         }
         for k in 0..cp.len() {
-            let f = contact_force(ctx, cp[k], &mut csh[k], &mut csl[k]);
-            acc.add(cp[k].0, cp[k].1, &f);
+            let (i, j) = (cp[k].0 as usize, cp[k].1 as usize);
+            acc.check(i, j);
+            // SAFETY: i and j lie in the window (checked above), inside the disc arrays.
+            let f = unsafe { contact_force(ctx, i, j, &mut csh[k], &mut csl[k]) };
+            unsafe { acc.add(cp[k].0, cp[k].1, &f) };
         }
     }
 }
@@ -223,31 +228,50 @@ struct Window<'a> {
 }
 
 impl Window<'_> {
+    /// Panics unless discs `i` and `j` both lie in the window (one comparison for the two:
+    /// an index below the window wraps to a huge offset).
     #[inline(always)]
-    fn add(&mut self, i: u32, j: u32, f: &PairForce) {
+    fn check(&self, i: usize, j: usize) {
+        let (a, b) = (i.wrapping_sub(self.off), j.wrapping_sub(self.off));
+        assert!(
+            a.max(b) < self.f.len(),
+            "pair outside its slab's force window"
+        );
+    }
+
+    /// Adds the pair force to disc i and its reaction to disc j.
+    ///
+    /// # Safety
+    /// `i` and `j` must have passed [`Window::check`].
+    #[inline(always)]
+    unsafe fn add(&mut self, i: u32, j: u32, f: &PairForce) {
         let (i, j) = (i as usize - self.off, j as usize - self.off);
-        let (a, b) = (&mut self.f[i], f);
-        a[0] += b.fx;
-        a[1] += b.fy;
-        a[2] += b.m[0];
-        let c = &mut self.f[j];
-        c[0] -= b.fx;
-        c[1] -= b.fy;
-        c[2] += b.m[1];
+        // SAFETY: both indices are in the window (the caller's contract).
+        let a = unsafe { self.f.get_unchecked_mut(i) };
+        a[0] += f.fx;
+        a[1] += f.fy;
+        a[2] += f.m[0];
+        let c = unsafe { self.f.get_unchecked_mut(j) };
+        c[0] -= f.fx;
+        c[1] -= f.fy;
+        c[2] += f.m[1];
     }
 }
 
 #[inline(always)]
-fn contact_force<L: BondLaw>(
+/// # Safety
+/// `i` and `j` must be disc indices of `c.p`.
+unsafe fn contact_force<L: BondLaw>(
     c: &PairContext<L>,
-    pair: (u32, u32),
+    i: usize,
+    j: usize,
     shear: &mut f64,
     slip: &mut f64,
 ) -> PairForce {
-    let (i, j) = (pair.0 as usize, pair.1 as usize);
     let p = c.p;
     let prm = c.law.params();
-    let kin = pair_kinematics(p, i, j, c.dt);
+    // SAFETY: the caller's contract.
+    let kin = unsafe { pair_kinematics(p, i, j, c.dt) };
     *shear += kin.du_s;
     let (ri, rj) = (p.radius[i], p.radius[j]);
     let e_n = kin.length - ri - rj;
@@ -282,12 +306,11 @@ fn bond_force<L: BondLaw>(
         return broken_bond_force(law.params(), b, k, u_n);
     }
     let s = law.update(b.kn, u_n, b.shear, &mut b.state, extra);
-    if s.plastic {
-        record_damage(law.params(), b, step);
-    }
+    // Only a plastic step can break the bond; a bond that broke in this step carries no
+    // moment any more.
+    let still_intact = !s.plastic || record_damage(law.params(), b, step);
     let mut f = pair_force(k, b.area, s.sigma, s.tau);
-    // A bond that broke in this step carries no moment any more.
-    if bending && b.is_intact() {
+    if bending && still_intact {
         b.rotation += k.dtheta;
         let m = (1.0 - b.state.damage) * b.bending * b.rotation;
         f.m[0] += m;
@@ -296,16 +319,18 @@ fn bond_force<L: BondLaw>(
     f
 }
 
-/// Crack and break bookkeeping after a plastic step of an intact bond.
+/// Crack and break bookkeeping after a plastic step of an intact bond; true if the bond is
+/// still intact.
 #[cold]
 #[inline(never)]
-fn record_damage(prm: &super::material::CohesiveParams, b: &mut Bond, step: u32) {
+fn record_damage(prm: &super::material::CohesiveParams, b: &mut Bond, step: u32) -> bool {
     if b.cracked_step == u32::MAX && b.state.damage >= CRACK_DAMAGE {
         b.cracked_step = step;
     }
     if b.state.damage >= prm.break_damage {
         b.break_now(step);
     }
+    b.is_intact()
 }
 
 /// Force of a broken bond: a frictional contact closing onto its plastic opening.
@@ -325,90 +350,4 @@ fn broken_bond_force(
         &mut b.state.plastic_shear,
     );
     pair_force(k, b.area, sigma, tau)
-}
-
-/// Local damping force −α |f| sign(v), with sign(0) = 0. Branch-free (a select, not a
-/// compare-and-convert chain), and bit-identical to the product form: multiplying by ±1 is
-/// exact, and ±0 added to a force leaves the velocity update unchanged.
-#[inline(always)]
-fn damping_force(alpha: f64, f: f64, v: f64) -> f64 {
-    let d = (alpha * f.abs()).copysign(-v);
-    if v == 0.0 { 0.0 } else { d }
-}
-
-/// Leapfrog update (seed eqs 5–8) with local damping F_d = α |F| sign(v) per component; the
-/// force accumulators are read and zeroed for the next step. With `TRACK`, returns the work
-/// of the pair forces and moments over the step's displacement and the energy removed by
-/// damping (summed per chunk, then over chunks in order: deterministic); else zeros.
-fn integrate<const TRACK: bool>(
-    p: &mut Particles,
-    force: &mut [[f64; 3]],
-    ext_fy: &[f64],
-    dt: f64,
-    alpha: f64,
-    chunk_sums: &mut Vec<[f64; 2]>,
-) -> [f64; 2] {
-    let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        omega,
-        theta,
-        inv_mass,
-        inv_inertia,
-        ..
-    } = p;
-    // One slot per chunk, kept by the solver: no allocation inside the step.
-    chunk_sums.resize(x.len().div_ceil(CHUNK), [0.0; 2]);
-    x.par_chunks_mut(CHUNK)
-        .zip(y.par_chunks_mut(CHUNK))
-        .zip(vx.par_chunks_mut(CHUNK))
-        .zip(vy.par_chunks_mut(CHUNK))
-        .zip(omega.par_chunks_mut(CHUNK))
-        .zip(theta.par_chunks_mut(CHUNK))
-        .zip(force.par_chunks_mut(CHUNK))
-        .zip(chunk_sums.par_iter_mut())
-        .enumerate()
-        .for_each(|(c, (((((((x, y), vx), vy), w), th), f), slot))| {
-            let o = c * CHUNK;
-            let n = x.len();
-            // Re-sliced to one length so the loop carries no bounds checks.
-            let (y, vx, vy, w, th, f) = (
-                &mut y[..n],
-                &mut vx[..n],
-                &mut vy[..n],
-                &mut w[..n],
-                &mut th[..n],
-                &mut f[..n],
-            );
-            let (im, ii, ey) = (
-                &inv_mass[o..o + n],
-                &inv_inertia[o..o + n],
-                &ext_fy[o..o + n],
-            );
-            let mut sums = [0.0f64; 2];
-            for k in 0..n {
-                let [p1, p2, pm] = std::mem::take(&mut f[k]);
-                let (f1, f2, m) = (p1, p2 + ey[k], pm);
-                let d1 = damping_force(alpha, f1, vx[k]);
-                let d2 = damping_force(alpha, f2, vy[k]);
-                let dm = damping_force(alpha, m, w[k]);
-                vx[k] += (f1 + d1) * im[k] * dt;
-                vy[k] += (f2 + d2) * im[k] * dt;
-                w[k] += (m + dm) * ii[k] * dt;
-                let (sx, sy, st) = (vx[k] * dt, vy[k] * dt, w[k] * dt);
-                x[k] += sx;
-                y[k] += sy;
-                th[k] += st;
-                if TRACK {
-                    sums[0] += p1 * sx + p2 * sy + pm * st;
-                    sums[1] -= d1 * sx + d2 * sy + dm * st;
-                }
-            }
-            *slot = sums;
-        });
-    chunk_sums
-        .iter()
-        .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]])
 }
