@@ -208,3 +208,64 @@ pub(super) fn integrate<const TRACK: bool>(
         .iter()
         .fold([0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Discs with mixed-sign forces and velocities, exact zeros of both signs among them, and
+    /// an odd count (so the vector path's scalar tail runs too).
+    fn state(n: usize) -> (Particles, Vec<[f64; 3]>, Vec<f64>) {
+        let v = |k: usize, s: f64| match k % 5 {
+            0 => 0.0,
+            1 => -0.0,
+            _ => s * ((k * 37 % 11) as f64 - 5.0),
+        };
+        let x: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+        let r = vec![0.004; n];
+        let mut p = Particles::from_discs(&x, &vec![0.0; n], &r, 2400.0, 0.1);
+        for k in 0..n {
+            p.vx[k] = v(k, 1e-3);
+            p.vy[k] = v(k + 1, -2e-3);
+            p.omega[k] = v(k + 2, 0.3);
+        }
+        let force = (0..n)
+            .map(|k| [v(k + 3, 1.5), v(k + 4, -0.7), v(k, 1e-3)])
+            .collect();
+        let ey = (0..n).map(|k| v(k + 2, 0.2)).collect();
+        (p, force, ey)
+    }
+
+    #[test]
+    fn vector_and_scalar_paths_give_the_same_bits() {
+        let n = 2 * CHUNK + 7;
+        let (mut a, mut fa, ey) = state(n);
+        let (mut b, mut fb) = (a.clone(), fa.clone());
+        let mut sums = Vec::new();
+        // TRACK = true runs every disc through the scalar update.
+        integrate::<false>(&mut a, &mut fa, &ey, 1e-6, 0.7, &mut sums);
+        integrate::<true>(&mut b, &mut fb, &ey, 1e-6, 0.7, &mut sums);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (u, w) in [
+            (&a.x, &b.x),
+            (&a.y, &b.y),
+            (&a.theta, &b.theta),
+            (&a.vx, &b.vx),
+            (&a.vy, &b.vy),
+            (&a.omega, &b.omega),
+        ] {
+            assert_eq!(bits(u), bits(w));
+        }
+        assert!(fa.iter().chain(&fb).all(|f| *f == [0.0; 3]));
+        // The update did something: damping and forces moved the discs.
+        assert!(a.vx.iter().zip(state(n).0.vx).any(|(u, w)| *u != w));
+    }
+
+    #[test]
+    fn damping_opposes_motion_and_vanishes_at_rest() {
+        assert_eq!(damping_force(0.7, -2.0, 1.0), -1.4);
+        assert_eq!(damping_force(0.7, 2.0, -1.0), 1.4);
+        assert_eq!(damping_force(0.7, 2.0, 0.0), 0.0);
+        assert_eq!(damping_force(0.7, 2.0, -0.0), 0.0);
+    }
+}
