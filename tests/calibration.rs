@@ -258,6 +258,11 @@ fn bad_campaigns_are_refused_naming_the_field() {
             "[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 5.0\nupper = 2.0\n",
             "lower < upper",
         ),
+        (
+            "design on more packings than the other points",
+            "design_specimens = 4\n[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\nupper = 200.0\n",
+            "monotonic.design_specimens",
+        ),
     ];
     for (what, params, expect) in cases {
         let p = write("camp.toml", &format!("{base}{params}"));

@@ -27,6 +27,12 @@ pub struct MonotonicStage {
     /// Packings per parameter point (the same calibration seeds at every point).
     #[serde(default = "three")]
     pub specimens: usize,
+    /// Packings per point of the initial design: the first `design_specimens` of the
+    /// `specimens` calibration packings (default: all of them). Fewer make the design cheap;
+    /// the surrogate then learns how the mean over all packings differs from the mean over
+    /// these from the later points, which run on all of them (see `emulator.rs`).
+    #[serde(default)]
+    pub design_specimens: Option<usize>,
     /// Points of the initial maximin Latin hypercube (default 10 per free parameter).
     pub initial_points: Option<usize>,
     /// Points added by expected improvement after the initial design.
@@ -39,6 +45,13 @@ pub struct MonotonicStage {
     /// Fresh packings (seeds never used before) that confirm the final parameters.
     #[serde(default = "three")]
     pub confirm_specimens: usize,
+}
+
+impl MonotonicStage {
+    /// Packings per design point.
+    pub fn design_packings(&self) -> usize {
+        self.design_specimens.unwrap_or(self.specimens)
+    }
 }
 
 /// A modulus-degradation data file and the stress ratio it was tested at.
@@ -188,6 +201,17 @@ impl Campaign {
                 "monotonic.specimens",
                 m.specimens.to_string(),
                 "1–64".into(),
+            ));
+        }
+        if let Some(d) = m.design_specimens
+            && (d == 0 || d > m.specimens)
+        {
+            return Err(bad(
+                &name,
+                &text,
+                "monotonic.design_specimens",
+                d.to_string(),
+                format!("1–{} (at most monotonic.specimens)", m.specimens),
             ));
         }
         if m.curves.is_empty() {

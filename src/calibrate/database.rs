@@ -65,6 +65,10 @@ pub struct Evaluation {
     /// Fatigue stage: every cyclic run's life and degradation record.
     #[serde(default)]
     pub lives: Vec<super::misfit::ModelLife>,
+    /// Monotonic stage: each packing's stress on the misfit grid (Pa), in seed order; empty
+    /// if a packing's run failed (records written before this field existed have none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub packing_curves: Vec<Vec<f64>>,
     /// Wall time of the point (s).
     pub wall_s: f64,
 }

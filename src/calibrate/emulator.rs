@@ -27,6 +27,9 @@ pub struct CurveEmulator {
     pub gps: Vec<Gp>,
     scores: Vec<Vec<f64>>,
     x: Vec<Vec<f64>>,
+    /// Factor on each grid value of the emulated curve (all 1 unless set by
+    /// [`CurveEmulator::with_scale`]).
+    scale: Vec<f64>,
 }
 
 impl CurveEmulator {
@@ -69,12 +72,24 @@ impl CurveEmulator {
             .map(|z| Gp::fit(x, z))
             .collect::<Option<Vec<_>>>()?;
         Some(Self {
+            scale: vec![1.0; k],
             mean,
             basis,
             gps,
             scores,
             x: x.to_vec(),
         })
+    }
+
+    /// The same emulator with every predicted curve multiplied by `scale` point by point: the
+    /// emulator of a low-fidelity curve (the mean over fewer packings) turned into one of the
+    /// high-fidelity curve, `high ≈ scale ⊙ low` (a Kennedy–O'Hagan autoregressive link with
+    /// one factor per grid point and no discrepancy term).
+    pub fn with_scale(mut self, scale: Vec<f64>) -> Self {
+        if scale.len() == self.scale.len() {
+            self.scale = scale;
+        }
+        self
     }
 
     /// Predicted curve and the predictive sd of each component score.
@@ -88,7 +103,16 @@ impl CurveEmulator {
             }
             sds.push(sd);
         }
+        self.apply_scale(&mut curve);
         (curve, sds)
+    }
+
+    fn apply_scale(&self, curve: &mut [f64]) {
+        if self.scale.iter().any(|f| *f != 1.0) {
+            for (c, f) in curve.iter_mut().zip(&self.scale) {
+                *c *= f;
+            }
+        }
     }
 
     /// Predicted misfit against `data` and its sd (linearised: the gradient of the relative
@@ -108,8 +132,9 @@ impl CurveEmulator {
             .map(|(b, sd)| {
                 let g: f64 = b
                     .iter()
+                    .zip(&self.scale)
                     .zip(c.iter().zip(data))
-                    .map(|(bj, (cj, dj))| bj * (cj - dj))
+                    .map(|((bj, fj), (cj, dj))| bj * fj * (cj - dj))
                     .sum::<f64>()
                     / (k * m * peak * peak);
                 (g * sd).powi(2)
@@ -134,6 +159,25 @@ impl CurveEmulator {
                         *cj += comp[i].0 * bj;
                     }
                 }
+                self.apply_scale(&mut c);
+                relative_rms(&c, data)
+            })
+            .collect()
+    }
+
+    /// Misfits of the training curves themselves (scaled), against `data`.
+    pub fn training_misfits(&self, data: &[f64]) -> Vec<f64> {
+        (0..self.x.len())
+            .map(|i| {
+                // In the retained components (which explain EXPLAINED of the variance), like
+                // the leave-one-out curves they are compared with.
+                let mut c = self.mean.clone();
+                for (z, b) in self.scores.iter().zip(&self.basis) {
+                    for (cj, bj) in c.iter_mut().zip(b) {
+                        *cj += z[i] * bj;
+                    }
+                }
+                self.apply_scale(&mut c);
                 relative_rms(&c, data)
             })
             .collect()

@@ -8,7 +8,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::database::{Database, Evaluation, Purpose, key};
-use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, sn_misfit};
+use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, mean_curve, sn_misfit};
 use super::params::{Parameter, apply};
 use crate::error::Result;
 use crate::io::lab_data::{DegradationCurve, SnPoint};
@@ -128,6 +128,7 @@ impl StageContext<'_> {
         scene.file.outputs.report_svg = false;
         scene.file.numerics.energy_balance = false;
         let mut failures = Vec::new();
+        let mut packing_curves = Vec::new();
         let (misfit, features, curve, dem_runs, lives) = match &self.data {
             StageData::Monotonic(target) => {
                 let runs: Vec<_> = seeds
@@ -159,6 +160,12 @@ impl StageContext<'_> {
                 } else {
                     let (m, mean) = target.misfit(&curves);
                     let curve = target.grid.iter().copied().zip(mean).collect();
+                    if failures.is_empty() {
+                        packing_curves = curves
+                            .iter()
+                            .map(|c| mean_curve(std::slice::from_ref(c), &target.grid))
+                            .collect();
+                    }
                     let features = vec![
                         ("flexural_strength_mpa".to_string(), fs / n),
                         ("flexural_modulus_mpa".to_string(), fe / n),
@@ -230,6 +237,7 @@ impl StageContext<'_> {
         e.features = features;
         e.curve = curve;
         e.lives = lives;
+        e.packing_curves = packing_curves;
         e.wall_s = start.elapsed().as_secs_f64();
         self.db.append(&e)?;
         Ok(e)

@@ -23,6 +23,7 @@ pub mod evaluate;
 pub mod gp;
 pub mod infill;
 pub mod misfit;
+pub mod multifidelity;
 pub mod nm;
 pub mod outputs;
 pub mod params;
@@ -193,6 +194,7 @@ pub fn run_campaign(
     let d1 = m.parameters.len();
     let target = MonotonicTarget::new(&c.curves);
     let seeds = calibration_seeds(c.file.seed, 1, m.specimens);
+    let design_packings = m.design_packings().min(seeds.len());
     let ctx = StageContext {
         stage: "monotonic",
         scene: &c.monotonic_scene,
@@ -210,8 +212,18 @@ pub fn run_campaign(
     };
     let s1 = search(
         plan,
-        &SurrogateKind::Curve(target.mean.clone()),
-        &|pts, purpose| ctx.evaluate(pts, &seeds, purpose),
+        &SurrogateKind::Curve(
+            target.mean.clone(),
+            (design_packings < seeds.len()).then_some(design_packings),
+        ),
+        &|pts, purpose| {
+            let s = if purpose == Purpose::Design {
+                &seeds[..design_packings]
+            } else {
+                &seeds[..]
+            };
+            ctx.evaluate(pts, s, purpose)
+        },
         &|u| ctx.feasible(u).is_ok(),
         &|done, total| progress("stage 1 (monotonic)", done, total),
     )?;
@@ -407,9 +419,17 @@ fn summarise(
         .collect();
     let mut runs = 0;
     let mut to_target = None;
+    // Only a point run on all calibration packings can reach the target (design points may
+    // have run on fewer: their misfit is of another curve).
+    let full = s
+        .evaluations
+        .iter()
+        .map(|e| e.seeds.len())
+        .max()
+        .unwrap_or(0);
     for e in &s.evaluations {
         runs += e.dem_runs;
-        if to_target.is_none() && e.misfit.is_some_and(|m| m <= target) {
+        if to_target.is_none() && e.seeds.len() == full && e.misfit.is_some_and(|m| m <= target) {
             to_target = Some(runs);
         }
     }

@@ -11,6 +11,7 @@ use super::design::{distance, maximin_lhs};
 use super::emulator::CurveEmulator;
 use super::gp::{Gp, LooReport};
 use super::infill::next_point;
+use super::multifidelity::assemble;
 use super::nm::minimise;
 use crate::error::{Error, Result};
 
@@ -39,8 +40,10 @@ pub struct SearchPlan {
 pub enum Surrogate {
     /// A GP of ln(misfit) (stage 2: few outputs of mixed kinds).
     LogMisfit(Gp),
-    /// A curve emulator and the data curve the misfit is taken against (stage 1).
-    Curve(CurveEmulator, Vec<f64>),
+    /// A curve emulator and the data curve the misfit is taken against (stage 1); the flag
+    /// says the design ran on fewer packings and the emulator is linked to the mean over all
+    /// of them (`multifidelity.rs`).
+    Curve(CurveEmulator, Vec<f64>, bool),
 }
 
 impl Surrogate {
@@ -51,7 +54,13 @@ impl Surrogate {
                 let (x, y) = training(evals);
                 Gp::fit(&x, &y).map(Surrogate::LogMisfit)
             }
-            SurrogateKind::Curve(data) => {
+            SurrogateKind::Curve(data, Some(low)) => {
+                let m = assemble(evals, *low, data.len());
+                let d: Vec<f64> = data.iter().map(|v| v * 1e-6).collect();
+                CurveEmulator::fit(&m.x, &m.low)
+                    .map(|em| Surrogate::Curve(em.with_scale(m.scale), d, true))
+            }
+            SurrogateKind::Curve(data, None) => {
                 let ok: Vec<&Evaluation> = evals
                     .iter()
                     .filter(|e| e.misfit.is_some() && e.curve.len() == data.len())
@@ -62,7 +71,7 @@ impl Surrogate {
                     .map(|e| e.curve.iter().map(|p| p.1 * 1e-6).collect())
                     .collect();
                 let d: Vec<f64> = data.iter().map(|v| v * 1e-6).collect();
-                CurveEmulator::fit(&x, &c).map(|em| Surrogate::Curve(em, d))
+                CurveEmulator::fit(&x, &c).map(|em| Surrogate::Curve(em, d, false))
             }
         }
     }
@@ -71,7 +80,7 @@ impl Surrogate {
     pub fn misfit(&self, u: &[f64]) -> f64 {
         match self {
             Surrogate::LogMisfit(gp) => gp.mean(u).exp(),
-            Surrogate::Curve(em, d) => em.misfit(u, d).0,
+            Surrogate::Curve(em, d, _) => em.misfit(u, d).0,
         }
     }
 
@@ -79,7 +88,7 @@ impl Surrogate {
     fn ei_terms(&self, u: &[f64]) -> (f64, f64) {
         match self {
             Surrogate::LogMisfit(gp) => gp.predict(u),
-            Surrogate::Curve(em, d) => em.misfit(u, d),
+            Surrogate::Curve(em, d, _) => em.misfit(u, d),
         }
     }
 
@@ -91,10 +100,27 @@ impl Surrogate {
                 .iter()
                 .map(|u| gp.mean(u))
                 .fold(f64::INFINITY, f64::min),
-            Surrogate::Curve(..) => evals
+            Surrogate::Curve(_, _, false) => evals
                 .iter()
                 .filter_map(|e| e.misfit)
                 .fold(f64::INFINITY, f64::min),
+            // Misfits of points run on fewer packings are of another curve: the surrogate's
+            // prediction stands in for them.
+            Surrogate::Curve(_, _, true) => {
+                let full = evals.iter().map(|e| e.seeds.len()).max().unwrap_or(0);
+                evals
+                    .iter()
+                    .filter_map(|e| {
+                        e.misfit.map(|m| {
+                            if e.seeds.len() == full {
+                                m
+                            } else {
+                                self.misfit(&e.unit)
+                            }
+                        })
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            }
         }
     }
 
@@ -103,12 +129,17 @@ impl Surrogate {
     fn loo(&self, evals: &[Evaluation]) -> LooReport {
         match self {
             Surrogate::LogMisfit(gp) => gp.leave_one_out(&training(evals).1),
-            Surrogate::Curve(em, d) => {
-                let actual: Vec<f64> = evals
-                    .iter()
-                    .filter(|e| e.misfit.is_some() && e.curve.len() == d.len())
-                    .filter_map(|e| e.misfit)
-                    .collect();
+            Surrogate::Curve(em, d, mixed) => {
+                // Mixed fidelity: the emulated (linked) curves' own misfits.
+                let actual: Vec<f64> = if *mixed {
+                    em.training_misfits(d)
+                } else {
+                    evals
+                        .iter()
+                        .filter(|e| e.misfit.is_some() && e.curve.len() == d.len())
+                        .filter_map(|e| e.misfit)
+                        .collect()
+                };
                 let pred = em.loo_misfits(d);
                 let mean = actual.iter().sum::<f64>() / actual.len().max(1) as f64;
                 let press: f64 = actual.iter().zip(&pred).map(|(a, p)| (a - p).powi(2)).sum();
@@ -133,7 +164,7 @@ impl Surrogate {
     pub fn hyper(&self) -> (Vec<f64>, f64) {
         match self {
             Surrogate::LogMisfit(gp) => (gp.theta.clone(), gp.nugget),
-            Surrogate::Curve(em, _) => em
+            Surrogate::Curve(em, ..) => em
                 .gps
                 .first()
                 .map_or((vec![], 0.0), |g| (g.theta.clone(), g.nugget)),
@@ -146,8 +177,9 @@ impl Surrogate {
 pub enum SurrogateKind {
     /// GP of ln misfit.
     LogMisfit,
-    /// Curve emulator against this data curve (Pa on the misfit grid).
-    Curve(Vec<f64>),
+    /// Curve emulator against this data curve (Pa on the misfit grid); with `Some(n)`, the
+    /// design points ran on the first n packings only (`multifidelity.rs`).
+    Curve(Vec<f64>, Option<usize>),
 }
 
 /// What a stage's search produced.
