@@ -100,6 +100,12 @@ pub struct FatigueStage {
     /// Fresh packings per stress ratio that confirm the result.
     #[serde(default = "one_usize")]
     pub confirm_specimens: usize,
+    /// Stops each cyclic run at this multiple of the longest lab life at its stress ratio
+    /// (see `misfit::life_caps`); a run stopped there is a runout at the cap. Bounds the cost
+    /// of parameter points whose lives are far longer than the data's. Default: none, every
+    /// run goes to the scene's `max_cycles`.
+    #[serde(default)]
+    pub life_cap: Option<f64>,
 }
 
 /// A campaign file.
@@ -245,6 +251,17 @@ impl Campaign {
             None => None,
             Some(f) => {
                 check_stage(&name, &text, "fatigue", &f.parameters, true)?;
+                if let Some(cap) = f.life_cap
+                    && !(cap > 1.0 && cap.is_finite())
+                {
+                    return Err(bad(
+                        &name,
+                        &text,
+                        "fatigue.life_cap",
+                        cap.to_string(),
+                        "a finite multiple of the longest lab life, > 1".into(),
+                    ));
+                }
                 let mut scene = Scene::load(&base.join(&f.scene))?;
                 if !matches!(scene.file.test, TestSection::Cyclic(_))
                     || scene.file.fatigue.is_none()

@@ -46,6 +46,8 @@ pub enum StageData<'a> {
         weights: (f64, f64),
         /// P_ult by packing seed.
         ultimate: &'a [(u64, f64)],
+        /// Cycle caps by stress ratio (`misfit::life_caps`), if the campaign sets a life cap.
+        caps: Option<&'a [(f64, f64)]>,
     },
 }
 
@@ -95,8 +97,13 @@ impl StageContext<'_> {
         let revision = crate::solver::model_revision_tag();
         let context = match &self.data {
             StageData::Monotonic(_) => revision,
-            // Stage-2 results depend on the stage-1 material of the scene.
-            StageData::Fatigue { .. } => format!("{revision} {:?}", self.scene.file.material),
+            // Stage-2 results depend on the stage-1 material of the scene, and on the caps.
+            StageData::Fatigue { caps: None, .. } => {
+                format!("{revision} {:?}", self.scene.file.material)
+            }
+            StageData::Fatigue {
+                caps: Some(caps), ..
+            } => format!("{revision} {:?} caps {caps:?}", self.scene.file.material),
         };
         let k = key(self.stage, u, seeds, &self.fidelity, &context);
         if let Some(e) = self.db.get(&k) {
@@ -184,9 +191,10 @@ impl StageContext<'_> {
                 degradation,
                 weights,
                 ultimate,
+                caps,
             } => {
                 let ratios = self.data.stress_ratios();
-                let runs = crate::run::run_grid(&scene, &ratios, seeds, Some(ultimate));
+                let runs = crate::run::run_grid(&scene, &ratios, seeds, Some(ultimate), *caps);
                 let n_jobs = runs.len();
                 let mut lives = Vec::new();
                 for (sr, s, r) in runs {

@@ -111,6 +111,60 @@ impl MonotonicTarget {
     }
 }
 
+/// Cycle caps of the model's runs by stress ratio, for a life cap `factor` (> 1): `factor` ×
+/// the longest lab life at that ratio, taken over the S–N failures and the last cycle of the
+/// degradation curves; at a ratio where every S–N test is a runout (and no degradation curve
+/// is longer), the longest runout, since a model life beyond it fits as well as any. Never
+/// above `max_cycles`.
+pub fn life_caps(
+    sn: &[SnPoint],
+    degradation: &[(f64, DegradationCurve)],
+    factor: f64,
+    max_cycles: f64,
+) -> Vec<(f64, f64)> {
+    let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    let mut ratios: Vec<f64> = sn
+        .iter()
+        .map(|p| p.stress_ratio)
+        .chain(degradation.iter().map(|d| d.0))
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios.dedup_by(|a, b| same(*a, *b));
+    ratios
+        .into_iter()
+        .map(|sr| {
+            let failed = sn
+                .iter()
+                .filter(|p| same(p.stress_ratio, sr) && !p.runout)
+                .map(|p| p.cycles)
+                .fold(0.0, f64::max);
+            let runout = sn
+                .iter()
+                .filter(|p| same(p.stress_ratio, sr) && p.runout)
+                .map(|p| p.cycles)
+                .fold(0.0, f64::max);
+            let curves = degradation
+                .iter()
+                .filter(|d| same(d.0, sr))
+                .filter_map(|d| d.1.cycle.last().copied())
+                .fold(0.0, f64::max);
+            let cap = if failed > 0.0 {
+                factor * failed.max(curves)
+            } else {
+                runout.max(curves)
+            };
+            (
+                sr,
+                if cap > 0.0 {
+                    cap.min(max_cycles)
+                } else {
+                    max_cycles
+                },
+            )
+        })
+        .collect()
+}
+
 /// One model result at a stress ratio.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ModelLife {
@@ -193,6 +247,33 @@ pub fn degradation_misfit(data: &[(f64, DegradationCurve)], model: &[ModelLife])
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn life_caps_follow_the_longest_lab_life_at_each_ratio() {
+        let pt = |stress_ratio, cycles, runout| SnPoint {
+            stress_ratio,
+            cycles,
+            runout,
+        };
+        let sn = [
+            pt(0.75, 1e5, true),
+            pt(0.75, 1e5, true),
+            pt(0.85, 495.0, false),
+            pt(0.85, 1183.0, false),
+            pt(0.9, 300.0, false),
+        ];
+        let curve = |last: f64| DegradationCurve {
+            file: "d.csv".into(),
+            cycle: vec![1.0, last],
+            ratio: vec![1.0, 0.9],
+        };
+        let deg = [(0.75, curve(1e5)), (0.9, curve(2000.0))];
+        let caps = life_caps(&sn, &deg, 5.0, 2e5);
+        // Runouts only: the longest runout (a longer model life fits as well); failures: the
+        // factor times the longest life, a degradation curve included; never above max_cycles.
+        assert_eq!(caps, vec![(0.75, 1e5), (0.85, 5915.0), (0.9, 10_000.0)]);
+        assert_eq!(life_caps(&sn, &deg, 500.0, 2e5)[1], (0.85, 2e5));
+    }
 
     #[test]
     fn interpolation_holds_the_ends() {

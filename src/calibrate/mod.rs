@@ -276,6 +276,13 @@ pub fn run_campaign(
             .par_iter()
             .map(|&s| ultimate(&db, &scene, s, &fidelity, &material).map(|p| (s, p)))
             .collect::<Result<_>>()?;
+        let caps = st.life_cap.map(|factor| {
+            let max_cycles = match &scene.file.test {
+                crate::io::scene::TestSection::Cyclic(t) => t.max_cycles,
+                _ => f64::INFINITY,
+            };
+            misfit::life_caps(&f.sn, &f.degradation, factor, max_cycles)
+        });
         let ctx2 = StageContext {
             stage: "fatigue",
             scene: &scene,
@@ -287,6 +294,7 @@ pub fn run_campaign(
                 degradation: &f.degradation,
                 weights: (st.sn_weight, st.degradation_weight),
                 ultimate: &ult,
+                caps: caps.as_deref(),
             },
         };
         let d2 = st.parameters.len();

@@ -150,7 +150,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 if a.stress_ratios.is_empty() {
                     return Err(bad("--stress-ratios", "none".into(), "at least one stress ratio for a cyclic scene"));
                 }
-                let runs = crate::run::run_grid(&scene, &a.stress_ratios, &a.seeds, None);
+                let runs = crate::run::run_grid(&scene, &a.stress_ratios, &a.seeds, None, None);
                 let mut sn = head("cyclic four-point bending (S–N)", None);
                 sn.push_str("# Columns after the runout flag are not part of the schema: beam = packing seed.\n");
                 // A run that fails numerically is reported and left out, never hidden.

@@ -184,13 +184,15 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
 }
 
 /// Runs a cyclic scene at every (stress ratio, packing seed) pair in parallel, in that
-/// order; `ultimate` gives a known P_ult per seed (else each run measures its own). Failed
-/// runs come back as errors, in place.
+/// order; `ultimate` gives a known P_ult per seed (else each run measures its own), `caps` a
+/// cycle cap per stress ratio (below the scene's `max_cycles`; a run that reaches it is a
+/// runout). Failed runs come back as errors, in place.
 pub fn run_grid(
     scene: &Scene,
     ratios: &[f64],
     seeds: &[u64],
     ultimate: Option<&[(u64, f64)]>,
+    caps: Option<&[(f64, f64)]>,
 ) -> Vec<(f64, u64, Result<CyclicRun>)> {
     use rayon::prelude::*;
     let jobs: Vec<(f64, u64)> = ratios
@@ -204,6 +206,11 @@ pub fn run_grid(
                 t.stress_ratio = sr;
                 if let Some(u) = ultimate {
                     t.ultimate_load_n = u.iter().find(|u| u.0 == s).map(|u| u.1);
+                }
+                if let Some(&(_, cap)) =
+                    caps.into_iter().flatten().find(|c| (c.0 - sr).abs() < 1e-9)
+                {
+                    t.max_cycles = t.max_cycles.min(cap);
                 }
             }
             (sr, s, run_cyclic_scene(&sc, &mut |_| {}))
