@@ -60,14 +60,7 @@ impl StageData<'_> {
         else {
             return vec![];
         };
-        let mut v: Vec<f64> = sn
-            .iter()
-            .map(|p| p.stress_ratio)
-            .chain(degradation.iter().map(|d| d.0))
-            .collect();
-        v.sort_by(f64::total_cmp);
-        v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        v
+        super::misfit::tested_stress_ratios(sn, degradation)
     }
 }
 

@@ -111,6 +111,18 @@ impl MonotonicTarget {
     }
 }
 
+/// The stress ratios of the S–N points and degradation curves, increasing, each once.
+pub fn tested_stress_ratios(sn: &[SnPoint], degradation: &[(f64, DegradationCurve)]) -> Vec<f64> {
+    let mut v: Vec<f64> = sn
+        .iter()
+        .map(|p| p.stress_ratio)
+        .chain(degradation.iter().map(|d| d.0))
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    v
+}
+
 /// Cycle caps of the model's runs by stress ratio, for a life cap `factor` (> 1): `factor` ×
 /// the longest lab life at that ratio, taken over the S–N failures and the last cycle of the
 /// degradation curves; at a ratio where every S–N test is a runout (and no degradation curve
@@ -123,14 +135,7 @@ pub fn life_caps(
     max_cycles: f64,
 ) -> Vec<(f64, f64)> {
     let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
-    let mut ratios: Vec<f64> = sn
-        .iter()
-        .map(|p| p.stress_ratio)
-        .chain(degradation.iter().map(|d| d.0))
-        .collect();
-    ratios.sort_by(f64::total_cmp);
-    ratios.dedup_by(|a, b| same(*a, *b));
-    ratios
+    tested_stress_ratios(sn, degradation)
         .into_iter()
         .map(|sr| {
             let failed = sn
