@@ -86,9 +86,8 @@ impl CurveEmulator {
     /// high-fidelity curve, `high ≈ scale ⊙ low` (a Kennedy–O'Hagan autoregressive link with
     /// one factor per grid point and no discrepancy term).
     pub fn with_scale(mut self, scale: Vec<f64>) -> Self {
-        if scale.len() == self.scale.len() {
-            self.scale = scale;
-        }
+        assert_eq!(scale.len(), self.scale.len(), "one factor per grid point");
+        self.scale = scale;
         self
     }
 

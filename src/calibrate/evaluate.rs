@@ -91,12 +91,11 @@ impl StageContext<'_> {
         let context = match &self.data {
             StageData::Monotonic(_) => revision,
             // Stage-2 results depend on the stage-1 material of the scene, and on the caps.
-            StageData::Fatigue { caps: None, .. } => {
-                format!("{revision} {:?}", self.scene.file.material)
-            }
-            StageData::Fatigue {
-                caps: Some(caps), ..
-            } => format!("{revision} {:?} caps {caps:?}", self.scene.file.material),
+            StageData::Fatigue { caps, .. } => format!(
+                "{revision} {:?}{}",
+                self.scene.file.material,
+                caps.map_or(String::new(), |c| format!(" caps {c:?}"))
+            ),
         };
         let k = key(self.stage, u, seeds, &self.fidelity, &context);
         if let Some(e) = self.db.get(&k) {

@@ -429,12 +429,7 @@ fn summarise(
     let mut to_target = None;
     // Only a point run on all calibration packings can reach the target (design points may
     // have run on fewer: their misfit is of another curve).
-    let full = s
-        .evaluations
-        .iter()
-        .map(|e| e.seeds.len())
-        .max()
-        .unwrap_or(0);
+    let full = multifidelity::full_packings(&s.evaluations);
     for e in &s.evaluations {
         runs += e.dem_runs;
         if to_target.is_none() && e.seeds.len() == full && e.misfit.is_some_and(|m| m <= target) {

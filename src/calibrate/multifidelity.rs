@@ -26,6 +26,12 @@ pub struct MixedCurves {
     pub linked: usize,
 }
 
+/// The most packings any evaluation ran on: the full fidelity, the only one whose misfit is
+/// the stage's (points run on fewer packings have the misfit of another curve).
+pub fn full_packings(evals: &[Evaluation]) -> usize {
+    evals.iter().map(|e| e.seeds.len()).max().unwrap_or(0)
+}
+
 /// Assembles the low-fidelity curves (mean over the first `low` packings) of the evaluations
 /// with a misfit and a curve of `grid` points, and fits ρ on the points run on more packings.
 /// Points whose packings are not all recorded are left out.

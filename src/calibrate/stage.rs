@@ -11,7 +11,7 @@ use super::design::{distance, maximin_lhs};
 use super::emulator::CurveEmulator;
 use super::gp::{Gp, LooReport};
 use super::infill::next_point;
-use super::multifidelity::assemble;
+use super::multifidelity::{assemble, full_packings};
 use super::nm::minimise;
 use crate::error::{Error, Result};
 
@@ -107,7 +107,7 @@ impl Surrogate {
             // Misfits of points run on fewer packings are of another curve: the surrogate's
             // prediction stands in for them.
             Surrogate::Curve(_, _, true) => {
-                let full = evals.iter().map(|e| e.seeds.len()).max().unwrap_or(0);
+                let full = full_packings(evals);
                 evals
                     .iter()
                     .filter_map(|e| {

@@ -208,15 +208,17 @@ impl<L: BondLaw> SlabPass<'_, L> {
                 let bond = &mut bb[k];
                 let f = bond_force(ctx.law, bond, &mut eb[k], &kin[k], step, ctx.bending);
                 // SAFETY: the pair was checked against the window in the kinematics loop.
-                unsafe { acc.add(bond.i, bond.j, &f) };
+                unsafe { acc.add(bond.i as usize, bond.j as usize, &f) };
             }
         }
         for k in 0..cp.len() {
             let (i, j) = (cp[k].0 as usize, cp[k].1 as usize);
             acc.check(i, j);
             // SAFETY: i and j lie in the window (checked above), inside the disc arrays.
-            let f = unsafe { contact_force(ctx, i, j, &mut csh[k], &mut csl[k]) };
-            unsafe { acc.add(cp[k].0, cp[k].1, &f) };
+            unsafe {
+                let f = contact_force(ctx, i, j, &mut csh[k], &mut csl[k]);
+                acc.add(i, j, &f);
+            }
         }
     }
 }
@@ -244,8 +246,8 @@ impl Window<'_> {
     /// # Safety
     /// `i` and `j` must have passed [`Window::check`].
     #[inline(always)]
-    unsafe fn add(&mut self, i: u32, j: u32, f: &PairForce) {
-        let (i, j) = (i as usize - self.off, j as usize - self.off);
+    unsafe fn add(&mut self, i: usize, j: usize, f: &PairForce) {
+        let (i, j) = (i - self.off, j - self.off);
         // SAFETY: both indices are in the window (the caller's contract).
         let a = unsafe { self.f.get_unchecked_mut(i) };
         a[0] += f.fx;
