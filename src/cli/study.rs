@@ -81,6 +81,8 @@ struct Row {
     explicit: usize,
     err_nf: f64,
     err_curve: f64,
+    /// `limit:count;…` of the run's explicit cycles (empty for the reference).
+    limits: String,
 }
 
 /// Modulus ratio of the reference at cycle `n` (linear interpolation).
@@ -168,6 +170,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         explicit: s_ref.explicit_cycles,
         err_nf: 0.0,
         err_curve: 0.0,
+        limits: String::new(),
     }];
     for &tol in &a.tolerances {
         let run = run_with(tol)?;
@@ -188,6 +191,12 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
             explicit: s.explicit_cycles,
             err_nf: (s.cycles_to_failure / s_ref.cycles_to_failure - 1.0).abs(),
             err_curve: (sq / r.cycles.len().max(1) as f64).sqrt(),
+            limits: s
+                .jump_limits
+                .iter()
+                .map(|(l, n)| format!("{}:{n}", l.name()))
+                .collect::<Vec<_>>()
+                .join(";"),
         };
         eprintln!(
             "  tolerance {tol}: N_f = {:.0} (error {:.2} %), curve RMS {:.4}, {} explicit cycles, {:.1} s ({:.1}× faster)",
@@ -201,7 +210,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         rows.push(row);
     }
     let mut csv = String::from(
-        "jump_damage,wall_s,speedup,cycles_to_failure,explicit_cycles,rel_error_cycles_to_failure,rms_error_modulus_ratio,pareto\n",
+        "jump_damage,wall_s,speedup,cycles_to_failure,explicit_cycles,rel_error_cycles_to_failure,rms_error_modulus_ratio,pareto,jump_limits\n",
     );
     // Pareto front of (wall time, worst error) over the jump settings (the reference is
     // the yardstick, not a candidate).
@@ -213,7 +222,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
     );
     for (k, r) in rows.iter().enumerate() {
         csv.push_str(&format!(
-            "{},{:.3},{:.2},{},{},{:.5},{:.5},{}\n",
+            "{},{:.3},{:.2},{},{},{:.5},{:.5},{},{}\n",
             r.setting,
             r.wall_s,
             s_ref.wall_s / r.wall_s,
@@ -221,7 +230,8 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
             r.explicit,
             r.err_nf,
             r.err_curve,
-            k > 0 && front[k - 1]
+            k > 0 && front[k - 1],
+            r.limits
         ));
     }
     write_file(&dir.file("error_vs_runtime.csv"), csv.as_bytes())?;

@@ -77,6 +77,53 @@ pub struct CycleRecord {
     pub peak_load: f64,
     /// Jump applied after this cycle (cycles).
     pub jump: f64,
+    /// What set that jump (absent in records written before it was kept: `none`).
+    #[serde(default)]
+    pub limit: JumpLimit,
+}
+
+/// What set the length of a jump (the smallest of the caps, or why there was none).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum JumpLimit {
+    /// Warm-up cycle, ΔN = 1 mode, or no bond tiring or yielding: ΔN = 1.
+    #[default]
+    None,
+    /// The settling cycle after a jump: ΔN = 1.
+    Settling,
+    /// The damage increment per jump (`jump_damage` over the largest rate).
+    Damage,
+    /// A tiring bond's own fatigue would take it to its yield surface.
+    Yield,
+    /// A tiring bond's measured level trend would take it to its yield surface.
+    YieldTrend,
+    /// A tiring bond's falling level would reach ω.
+    Omega,
+    /// `max_jump`.
+    MaxJump,
+    /// The end of the test (`max_cycles`).
+    MaxCycles,
+    /// Shake-down: the test jumps to `max_cycles`.
+    Shakedown,
+}
+
+impl JumpLimit {
+    /// The name used in `summary.json` and `degradation.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::Settling => "settling",
+            Self::Damage => "damage",
+            Self::Yield => "yield",
+            Self::YieldTrend => "yield_trend",
+            Self::Omega => "omega",
+            Self::MaxJump => "max_jump",
+            Self::MaxCycles => "max_cycles",
+            Self::Shakedown => "shakedown",
+        }
+    }
 }
 
 /// How a cyclic test ended.
@@ -284,26 +331,30 @@ pub fn run_cyclic(
         // End-of-cycle pass: Paris rates, jump length, fatigue increments (one pass, parallel
         // over bonds, each bond independent: deterministic).
         let rates = cycle_rates(s);
-        let (rate_max, yield_cap, omega_cap) = s
+        let (rate_max, own_cap, trend_cap, omega_cap) = s
             .bonds
             .iter()
             .zip(&rates)
             .filter(|(b, _)| b.is_intact())
-            .fold((0.0f64, f64::INFINITY, f64::INFINITY), |a, (_, c)| {
-                // A bond whose Paris damage beyond a measured-trend crossing (of ω, or of its
-                // yield surface) would stay below SLACK × jump_damage does not limit the jump.
-                let slack = if c.rate > 0.0 {
-                    SLACK * prog.jump_damage / c.rate
-                } else {
-                    0.0
-                };
-                (
-                    a.0.max(c.rate.max(c.plastic_rate)),
-                    a.1.min(c.cycles_to_yield)
-                        .min(c.cycles_to_yield_trend + slack),
-                    a.2.min(c.cycles_to_omega + slack),
-                )
-            });
+            .fold(
+                (0.0f64, f64::INFINITY, f64::INFINITY, f64::INFINITY),
+                |a, (_, c)| {
+                    // A bond whose Paris damage beyond a measured-trend crossing (of ω, or of
+                    // its yield surface) would stay below SLACK × jump_damage does not limit
+                    // the jump.
+                    let slack = if c.rate > 0.0 {
+                        SLACK * prog.jump_damage / c.rate
+                    } else {
+                        0.0
+                    };
+                    (
+                        a.0.max(c.rate.max(c.plastic_rate)),
+                        a.1.min(c.cycles_to_yield),
+                        a.2.min(c.cycles_to_yield_trend + slack),
+                        a.3.min(c.cycles_to_omega + slack),
+                    )
+                },
+            );
         let omega_cap = if prog.resolve_omega {
             omega_cap
         } else {
@@ -324,22 +375,27 @@ pub fn run_cyclic(
         if quiet >= SHAKEDOWN_CYCLES && shakedown.is_none() {
             shakedown = Some(n + 1.0);
         }
-        let jump = if shakedown.is_some() {
-            (prog.max_cycles - n).max(1.0)
-        } else if explicit < prog.warmup_cycles
-            || prog.jump_damage <= 0.0
-            || rate_max <= 0.0
-            || settling
-        {
-            1.0
+        let (jump, limit) = if shakedown.is_some() {
+            ((prog.max_cycles - n).max(1.0), JumpLimit::Shakedown)
+        } else if explicit < prog.warmup_cycles || prog.jump_damage <= 0.0 || rate_max <= 0.0 {
+            (1.0, JumpLimit::None)
+        } else if settling {
+            (1.0, JumpLimit::Settling)
         } else {
-            (prog.jump_damage / rate_max)
-                .min(yield_cap)
-                .min(omega_cap)
-                .min(prog.max_jump)
-                .min(prog.max_cycles - n)
-                .floor()
-                .max(1.0)
+            // The smallest cap wins (the first listed on a tie).
+            let (cap, limit) = [
+                (prog.jump_damage / rate_max, JumpLimit::Damage),
+                (own_cap, JumpLimit::Yield),
+                (trend_cap, JumpLimit::YieldTrend),
+                (omega_cap, JumpLimit::Omega),
+                (prog.max_jump, JumpLimit::MaxJump),
+                (prog.max_cycles - n, JumpLimit::MaxCycles),
+            ]
+            .into_iter()
+            .fold((f64::INFINITY, JumpLimit::None), |a, b| {
+                if b.0 < a.0 { b } else { a }
+            });
+            (cap.floor().max(1.0), limit)
         };
         apply_jump(s, &rates, jump);
         last_jump = jump;
@@ -349,6 +405,7 @@ pub fn run_cyclic(
             max_deflection: d_max,
             peak_load: p_peak,
             jump,
+            limit,
         });
         n += jump;
         progress((n.max(1.0).ln() / prog.max_cycles.max(2.0).ln()).clamp(0.0, 1.0));
@@ -431,4 +488,23 @@ fn check_health(s: &Solver<DamagePlasticFatigue>, work: f64) -> Result<()> {
         s.step_count,
         "the load period is too short for this beam",
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::JumpLimit;
+
+    #[test]
+    fn jump_limit_names_are_their_serialised_names() {
+        use JumpLimit::*;
+        for l in [
+            None, Settling, Damage, Yield, YieldTrend, Omega, MaxJump, MaxCycles, Shakedown,
+        ] {
+            assert_eq!(serde_json::to_value(l).unwrap(), l.name());
+        }
+        // Records cached before the field existed read as `none`.
+        let old = r#"{"cycle":1.0,"modulus":1.0,"max_deflection":0.0,"peak_load":1.0,"jump":1.0}"#;
+        let r: super::CycleRecord = serde_json::from_str(old).unwrap();
+        assert_eq!(r.limit, None);
+    }
 }

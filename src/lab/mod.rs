@@ -8,7 +8,7 @@ pub mod monotonic;
 pub mod reduction;
 
 pub use cracks::{Crack, CrackMode, cracks};
-pub use cyclic::{CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, run_cyclic};
+pub use cyclic::{CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, JumpLimit, run_cyclic};
 pub use four_point::{Gauges, Rig};
 pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
 pub use reduction::BeamDims;

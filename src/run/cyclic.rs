@@ -50,6 +50,9 @@ pub struct CyclicSummary {
     pub peak_load_n: f64,
     /// Explicit (simulated) cycles.
     pub explicit_cycles: usize,
+    /// How many explicit cycles each cap ended (what set the jump after them; `settling`
+    /// and `none` are ΔN = 1): where the cost of a jumping run goes.
+    pub jump_limits: std::collections::BTreeMap<lab::JumpLimit, usize>,
     /// True if the fatigue extension was on.
     pub fatigue_enabled: bool,
     /// Discs.
@@ -160,6 +163,13 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         ultimate_load_source: source,
         peak_load_n: p_max,
         explicit_cycles: result.cycles.len(),
+        jump_limits: result
+            .cycles
+            .iter()
+            .fold(std::collections::BTreeMap::new(), |mut m, c| {
+                *m.entry(c.limit).or_insert(0) += 1;
+                m
+            }),
         fatigue_enabled: fs.enabled,
         particles: stats.particles,
         bonds: stats.bonds,
@@ -245,14 +255,19 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
     let dir = OutputDir::create(out)?;
     write_json(&dir.file("summary.json"), &run.summary)?;
     let e0 = run.result.initial_modulus;
-    let mut csv = String::from("cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm\n");
+    // The schema's four columns, then the jump after each explicit cycle and what set it.
+    let mut csv = String::from(
+        "cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm,jump,jump_limit\n",
+    );
     for c in &run.result.cycles {
         csv.push_str(&format!(
-            "{},{:.6e},{:.6e},{:.6e}\n",
+            "{},{:.6e},{:.6e},{:.6e},{},{}\n",
             c.cycle,
             c.modulus * 1e-6,
             c.modulus / e0,
-            c.max_deflection * 1e3
+            c.max_deflection * 1e3,
+            c.jump,
+            c.limit.name()
         ));
     }
     write_file(&dir.file("degradation.csv"), csv.as_bytes())?;
