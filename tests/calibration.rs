@@ -263,6 +263,13 @@ fn bad_campaigns_are_refused_naming_the_field() {
             "design_specimens = 4\n[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\nupper = 200.0\n",
             "monotonic.design_specimens",
         ),
+        (
+            "negative static-failure cycle count",
+            "[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\nupper = 200.0\n\
+             [fatigue]\nscene = \"cyclic.toml\"\nstatic_failure_cycles = -1.0\n\
+             [[fatigue.parameters]]\nname = \"paris_m\"\nlower = 0.8\nupper = 2.0\n",
+            "fatigue.static_failure_cycles",
+        ),
     ];
     for (what, params, expect) in cases {
         let p = write("camp.toml", &format!("{base}{params}"));

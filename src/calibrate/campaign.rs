@@ -106,6 +106,12 @@ pub struct FatigueStage {
     /// run goes to the scene's `max_cycles`.
     #[serde(default)]
     pub life_cap: Option<f64>,
+    /// S–N tests that failed at or before this cycle broke under the first loads, not by
+    /// fatigue (their life has no initial modulus to fall from): they are left out of the fit
+    /// and listed in `summary.json` (`sn_static_failures`). Default 1: a failure in the first
+    /// load cycle.
+    #[serde(default = "one")]
+    pub static_failure_cycles: f64,
 }
 
 /// A campaign file.
@@ -147,8 +153,10 @@ pub struct FatigueData {
     pub stage: FatigueStage,
     /// The cyclic scene.
     pub scene: Scene,
-    /// S–N points.
+    /// S–N points (fatigue failures and runouts).
     pub sn: Vec<SnPoint>,
+    /// S–N tests left out as static failures (`static_failure_cycles`).
+    pub static_failures: Vec<SnPoint>,
     /// Degradation curves with their stress ratios.
     pub degradation: Vec<(f64, DegradationCurve)>,
 }
@@ -262,6 +270,15 @@ impl Campaign {
                         "a finite multiple of the longest lab life, > 1".into(),
                     ));
                 }
+                if !(f.static_failure_cycles >= 0.0 && f.static_failure_cycles.is_finite()) {
+                    return Err(bad(
+                        &name,
+                        &text,
+                        "fatigue.static_failure_cycles",
+                        f.static_failure_cycles.to_string(),
+                        "a finite cycle count ≥ 0".into(),
+                    ));
+                }
                 let mut scene = Scene::load(&base.join(&f.scene))?;
                 if !matches!(scene.file.test, TestSection::Cyclic(_))
                     || scene.file.fatigue.is_none()
@@ -277,9 +294,12 @@ impl Campaign {
                 if let Some(p) = f.fidelity.or(file.fidelity) {
                     scene = scene.with_preset(p);
                 }
-                let sn = match &f.sn {
-                    Some(p) => read_sn(&base.join(p))?,
-                    None => vec![],
+                let (sn, static_failures): (Vec<SnPoint>, Vec<SnPoint>) = match &f.sn {
+                    Some(p) => super::misfit::split_static_failures(
+                        read_sn(&base.join(p))?,
+                        f.static_failure_cycles,
+                    ),
+                    None => (vec![], vec![]),
                 };
                 let degradation = f
                     .degradation
@@ -297,6 +317,12 @@ impl Campaign {
                         Ok((d.stress_ratio, read_degradation(&base.join(&d.file))?))
                     })
                     .collect::<Result<Vec<_>, _>>()?;
+                for t in &static_failures {
+                    eprintln!(
+                        "note: {name}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
+                        t.stress_ratio, t.cycles, f.static_failure_cycles
+                    );
+                }
                 if sn.is_empty() && degradation.is_empty() {
                     return Err(bad(
                         &name,
@@ -310,6 +336,7 @@ impl Campaign {
                     stage: f.clone(),
                     scene,
                     sn,
+                    static_failures,
                     degradation,
                 })
             }

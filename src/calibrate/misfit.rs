@@ -249,9 +249,32 @@ pub fn degradation_misfit(data: &[(f64, DegradationCurve)], model: &[ModelLife])
     (n > 0).then(|| (ss / n as f64).sqrt())
 }
 
+/// Splits S–N tests into those the fit uses and static failures: tests that failed at or
+/// before `static_cycles` broke under the first loads, not by fatigue (their life has no
+/// initial modulus to fall from). Runouts are always kept.
+pub fn split_static_failures(sn: Vec<SnPoint>, static_cycles: f64) -> (Vec<SnPoint>, Vec<SnPoint>) {
+    sn.into_iter()
+        .partition(|t| t.runout || t.cycles > static_cycles)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_cycle_failures_are_static_and_runouts_stay() {
+        let t = |cycles: f64, runout: bool| SnPoint {
+            stress_ratio: 0.9,
+            cycles,
+            runout,
+        };
+        let (kept, left) = split_static_failures(
+            vec![t(344.0, false), t(1.0, false), t(1.0, true), t(2.0, false)],
+            1.0,
+        );
+        assert_eq!(kept, vec![t(344.0, false), t(1.0, true), t(2.0, false)]);
+        assert_eq!(left, vec![t(1.0, false)]);
+    }
 
     #[test]
     fn life_caps_follow_the_longest_lab_life_at_each_ratio() {

@@ -68,7 +68,8 @@ pub fn confirmation_seeds(seed: u64, stage: u64, n: usize) -> Vec<u64> {
 pub struct FittedParameter {
     /// Scene field.
     pub name: String,
-    /// Calibrated value (scene-file units): the surrogate's optimum.
+    /// Calibrated value (scene-file units): the surrogate's optimum or the best evaluated
+    /// point (`StageSummary::choice`).
     pub value: f64,
     /// Posterior mean (scene-file units).
     pub posterior_mean: f64,
@@ -91,8 +92,14 @@ pub struct StageSummary {
     pub parameters: Vec<FittedParameter>,
     /// Posterior correlations (order of `parameters`).
     pub correlation: Vec<Vec<f64>>,
-    /// Misfit of the optimum on the calibration packings.
+    /// Where the calibrated point comes from: the surrogate's optimum, or the best point
+    /// evaluated on all calibration packings when its DEM misfit is lower.
+    pub choice: stage::Choice,
+    /// Misfit of the calibrated point on the calibration packings.
     pub misfit_calibration_packings: Option<f64>,
+    /// Misfit of the surrogate optimum's DEM run on the calibration packings (the same as
+    /// `misfit_calibration_packings` when it was chosen).
+    pub misfit_surrogate_optimum: Option<f64>,
     /// Misfit of the optimum on fresh packings.
     pub misfit_fresh_packings: Option<f64>,
     /// Leave-one-out Q² of the final surrogate (of ln misfit).
@@ -135,6 +142,8 @@ pub struct CalibrationSummary {
     pub monotonic: StageSummary,
     /// Stage 2.
     pub fatigue: Option<StageSummary>,
+    /// S–N tests left out of stage 2 as static failures (`static_failure_cycles`).
+    pub sn_static_failures: Vec<crate::io::lab_data::SnPoint>,
     /// DEM runs of the whole campaign (including ones reused from the run database).
     pub dem_evaluations: usize,
     /// Of those, runs found in the run database instead of being run again.
@@ -346,6 +355,10 @@ pub fn run_campaign(
         fidelity,
         monotonic: sum1,
         fatigue: sum2,
+        sn_static_failures: c
+            .fatigue
+            .as_ref()
+            .map_or(vec![], |f| f.static_failures.clone()),
         dem_evaluations,
         dem_evaluations_reused: reused,
         surrogate_q2: q2,
@@ -439,7 +452,9 @@ fn summarise(
     StageSummary {
         parameters,
         correlation,
+        choice: s.choice,
         misfit_calibration_packings: s.optimum_misfit,
+        misfit_surrogate_optimum: s.surrogate_optimum_misfit,
         misfit_fresh_packings: confirm.misfit,
         surrogate_q2: s.loo.q2,
         surrogate_loo_coverage_95: s.loo.coverage_95,

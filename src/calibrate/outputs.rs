@@ -55,7 +55,7 @@ fn calibrated_scene_text(
 fn header(c: &Campaign, what: &str) -> String {
     format!(
         "# {what} calibrated by `cemdem calibrate {}` (campaign `{}`, seed {}).\n\
-         # The material values are the surrogate optimum; see summary.json for their ranges.\n\n",
+         # The material values are the calibrated point (summary.json: `choice`, ranges).\n\n",
         c.path.display(),
         c.file.name,
         c.file.seed

@@ -191,10 +191,44 @@ pub struct SearchOutcome {
     pub surrogate: Surrogate,
     /// Leave-one-out diagnostics of the final surrogate.
     pub loo: LooReport,
-    /// The surrogate's optimum (unit cube).
+    /// The calibrated point (unit cube): the surrogate's optimum, or the best point evaluated
+    /// on all calibration packings where its DEM misfit is lower (`choice`).
     pub optimum: Vec<f64>,
-    /// Misfit of the optimum's DEM run on the calibration packings.
+    /// Misfit of the calibrated point's DEM run on the calibration packings.
     pub optimum_misfit: Option<f64>,
+    /// Which point was chosen.
+    pub choice: Choice,
+    /// Misfit of the surrogate optimum's own DEM run (equals `optimum_misfit` when chosen).
+    pub surrogate_optimum_misfit: Option<f64>,
+}
+
+/// Where the calibrated point comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Choice {
+    /// The minimum of the final surrogate, confirmed by its DEM run.
+    SurrogateOptimum,
+    /// An evaluated point whose DEM misfit (on all calibration packings) beat the surrogate
+    /// optimum's run: the surrogate's mean is an estimate, the DEM run is the measurement.
+    BestEvaluated,
+}
+
+/// The calibrated point: the surrogate optimum (last evaluation) unless an earlier point run
+/// on all calibration packings has a lower DEM misfit. Returns (point, misfit, choice).
+pub fn choose(evals: &[Evaluation], optimum: &[f64]) -> (Vec<f64>, Option<f64>, Choice) {
+    let opt_misfit = evals.last().and_then(|e| e.misfit);
+    let full = full_packings(evals);
+    let best = evals[..evals.len().saturating_sub(1)]
+        .iter()
+        .filter(|e| e.seeds.len() == full)
+        .filter_map(|e| e.misfit.map(|m| (e, m)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match best {
+        Some((e, m)) if opt_misfit.is_none_or(|o| m < o) => {
+            (e.unit.clone(), Some(m), Choice::BestEvaluated)
+        }
+        _ => (optimum.to_vec(), opt_misfit, Choice::SurrogateOptimum),
+    }
 }
 
 /// Training set: points with a misfit, y = ln misfit.
@@ -261,9 +295,10 @@ pub fn search(
         feasible(u) && !near_failure(u, &failed)
     });
     let opt = evaluate(std::slice::from_ref(&optimum), Purpose::Optimum)?;
-    let optimum_misfit = opt.first().and_then(|e| e.misfit);
+    let surrogate_optimum_misfit = opt.first().and_then(|e| e.misfit);
     evals.extend(opt);
     progress(evals.len(), total);
+    let (optimum, optimum_misfit, choice) = choose(&evals, &optimum);
     // The final surrogate includes the optimum's run.
     let surrogate = Surrogate::fit(kind, &evals).ok_or_else(|| no_surrogate(&evals))?;
     let loo = surrogate.loo(&evals);
@@ -273,6 +308,8 @@ pub fn search(
         loo,
         optimum,
         optimum_misfit,
+        choice,
+        surrogate_optimum_misfit,
     })
 }
 
@@ -536,5 +573,39 @@ mod tests {
             "best misfit {}",
             best(&out)
         );
+    }
+
+    fn point(u: f64, misfit: Option<f64>, packings: usize) -> Evaluation {
+        Evaluation {
+            unit: vec![u],
+            misfit,
+            seeds: (0..packings as u64).collect(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_best_full_fidelity_point_replaces_a_worse_surrogate_optimum() {
+        // Last evaluation = the surrogate optimum at 0.9 (misfit 0.05).
+        let mut evals = vec![
+            point(0.1, Some(0.01), 1), // better, but on one packing only: not comparable
+            point(0.2, Some(0.04), 3),
+            point(0.3, None, 3), // failed
+            point(0.4, Some(0.03), 3),
+            point(0.9, Some(0.05), 3),
+        ];
+        assert_eq!(
+            choose(&evals, &[0.9]),
+            (vec![0.4], Some(0.03), Choice::BestEvaluated)
+        );
+        // An optimum at least as good as every evaluated point is kept.
+        evals.last_mut().unwrap().misfit = Some(0.03);
+        assert_eq!(
+            choose(&evals, &[0.9]),
+            (vec![0.9], Some(0.03), Choice::SurrogateOptimum)
+        );
+        // A failed optimum run gives way to the best evaluated point.
+        evals.last_mut().unwrap().misfit = None;
+        assert_eq!(choose(&evals, &[0.9]).2, Choice::BestEvaluated);
     }
 }

@@ -51,7 +51,7 @@ pub struct DegradationCurve {
 }
 
 /// One S–N test result.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SnPoint {
     /// Peak stress / flexural strength.
     pub stress_ratio: f64,
