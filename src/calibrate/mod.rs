@@ -271,6 +271,12 @@ pub fn run_campaign(
             }
         }
         let seeds2 = calibration_seeds(c.file.seed, 2, st.specimens);
+        if st.specimens == 1 {
+            eprintln!(
+                "note: {}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): its parameter ranges leave out that packing's own bias and can miss the truth (README, \"The shipped campaign\")",
+                c.path.display()
+            );
+        }
         let fresh2 = confirmation_seeds(c.file.seed, 2, st.confirm_specimens);
         let all_seeds: Vec<u64> = seeds2.iter().chain(&fresh2).copied().collect();
         let fidelity = st
