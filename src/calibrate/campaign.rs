@@ -317,12 +317,6 @@ impl Campaign {
                         Ok((d.stress_ratio, read_degradation(&base.join(&d.file))?))
                     })
                     .collect::<Result<Vec<_>, _>>()?;
-                for t in &static_failures {
-                    eprintln!(
-                        "note: {name}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
-                        t.stress_ratio, t.cycles, f.static_failure_cycles
-                    );
-                }
                 if sn.is_empty() && degradation.is_empty() {
                     return Err(bad(
                         &name,

@@ -271,6 +271,15 @@ pub fn run_campaign(
             }
         }
         let seeds2 = calibration_seeds(c.file.seed, 2, st.specimens);
+        for t in &f.static_failures {
+            eprintln!(
+                "note: {}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
+                c.path.display(),
+                t.stress_ratio,
+                t.cycles,
+                st.static_failure_cycles
+            );
+        }
         if st.specimens == 1 {
             eprintln!(
                 "note: {}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): its parameter ranges leave out that packing's own bias and can miss the truth (README, \"The shipped campaign\")",

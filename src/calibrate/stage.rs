@@ -213,21 +213,27 @@ pub enum Choice {
     BestEvaluated,
 }
 
-/// The calibrated point: the surrogate optimum (last evaluation) unless an earlier point run
-/// on all calibration packings has a lower DEM misfit. Returns (point, misfit, choice).
-pub fn choose(evals: &[Evaluation], optimum: &[f64]) -> (Vec<f64>, Option<f64>, Choice) {
-    let opt_misfit = evals.last().and_then(|e| e.misfit);
+/// The calibrated point: the surrogate optimum (the last evaluation) unless an earlier point
+/// run on all calibration packings has a lower DEM misfit. Returns (point, misfit, choice).
+pub fn choose(evals: &[Evaluation]) -> (Vec<f64>, Option<f64>, Choice) {
+    let Some((optimum, earlier)) = evals.split_last() else {
+        return (vec![], None, Choice::SurrogateOptimum);
+    };
     let full = full_packings(evals);
-    let best = evals[..evals.len().saturating_sub(1)]
+    let best = earlier
         .iter()
         .filter(|e| e.seeds.len() == full)
         .filter_map(|e| e.misfit.map(|m| (e, m)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
     match best {
-        Some((e, m)) if opt_misfit.is_none_or(|o| m < o) => {
+        Some((e, m)) if optimum.misfit.is_none_or(|o| m < o) => {
             (e.unit.clone(), Some(m), Choice::BestEvaluated)
         }
-        _ => (optimum.to_vec(), opt_misfit, Choice::SurrogateOptimum),
+        _ => (
+            optimum.unit.clone(),
+            optimum.misfit,
+            Choice::SurrogateOptimum,
+        ),
     }
 }
 
@@ -298,7 +304,7 @@ pub fn search(
     let surrogate_optimum_misfit = opt.first().and_then(|e| e.misfit);
     evals.extend(opt);
     progress(evals.len(), total);
-    let (optimum, optimum_misfit, choice) = choose(&evals, &optimum);
+    let (optimum, optimum_misfit, choice) = choose(&evals);
     // The final surrogate includes the optimum's run.
     let surrogate = Surrogate::fit(kind, &evals).ok_or_else(|| no_surrogate(&evals))?;
     let loo = surrogate.loo(&evals);
@@ -595,17 +601,17 @@ mod tests {
             point(0.9, Some(0.05), 3),
         ];
         assert_eq!(
-            choose(&evals, &[0.9]),
+            choose(&evals),
             (vec![0.4], Some(0.03), Choice::BestEvaluated)
         );
         // An optimum at least as good as every evaluated point is kept.
         evals.last_mut().unwrap().misfit = Some(0.03);
         assert_eq!(
-            choose(&evals, &[0.9]),
+            choose(&evals),
             (vec![0.9], Some(0.03), Choice::SurrogateOptimum)
         );
         // A failed optimum run gives way to the best evaluated point.
         evals.last_mut().unwrap().misfit = None;
-        assert_eq!(choose(&evals, &[0.9]).2, Choice::BestEvaluated);
+        assert_eq!(choose(&evals).2, Choice::BestEvaluated);
     }
 }
