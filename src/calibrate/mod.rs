@@ -27,6 +27,8 @@ pub mod multifidelity;
 pub mod nm;
 pub mod outputs;
 pub mod params;
+pub mod posterior;
+pub mod scatter;
 pub mod stage;
 
 use std::path::Path;
@@ -40,9 +42,8 @@ use database::{Database, Evaluation, Purpose, key};
 use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
-use stage::{
-    Marginal, SearchOutcome, SearchPlan, SurrogateKind, is_identifiable, posterior, search,
-};
+use posterior::{Marginal, ParisPivot, Posterior, is_identifiable, paris_pivot};
+use stage::{SearchOutcome, SearchPlan, SurrogateKind, search};
 
 use crate::ensemble::member_seed;
 use crate::error::{Error, Result};
@@ -112,10 +113,17 @@ pub struct StageSummary {
     pub surrogate_length_scales: Vec<f64>,
     /// GP nugget (fraction of the process variance).
     pub surrogate_nugget: f64,
-    /// Noise scale of the misfit used by the posterior.
+    /// Misfit expected at the true parameters from the data's own scatter (beam to beam in
+    /// stage 1, test to test at one stress ratio in stage 2), if the data repeat a test.
+    pub expected_misfit: Option<f64>,
+    /// Noise scale of the misfit used by the posterior: the larger of `expected_misfit` and
+    /// the misfit at the calibrated point.
     pub noise_scale: f64,
     /// Kish effective sample size of the posterior sampling.
     pub posterior_effective_samples: f64,
+    /// When both Paris C and m are free: the Paris rate at the ΔK where the data pin it (the
+    /// pivot of the C–m ridge), with its range.
+    pub paris_pivot: Option<ParisPivot>,
     /// Parameter points evaluated with the DEM.
     pub points: usize,
     /// DEM runs of the stage (packings × stress ratios per point, plus P_ult runs).
@@ -144,6 +152,8 @@ pub struct CalibrationSummary {
     pub fatigue: Option<StageSummary>,
     /// S–N tests left out of stage 2 as static failures (`static_failure_cycles`).
     pub sn_static_failures: Vec<crate::io::lab_data::SnPoint>,
+    /// Test-to-test scatter of the fatigue data at equal stress ratios (stage 2's noise).
+    pub fatigue_data_scatter: Option<scatter::FatigueScatter>,
     /// DEM runs of the whole campaign (including ones reused from the run database).
     pub dem_evaluations: usize,
     /// Of those, runs found in the run database instead of being run again.
@@ -249,7 +259,7 @@ pub fn run_campaign(
         &s1,
         &confirm1,
         &m.parameters,
-        noise1,
+        ((target.beams > 1).then_some(expected), noise1),
         opts.targets.0,
         c.file.seed,
     );
@@ -260,6 +270,7 @@ pub fn run_campaign(
     let mut fatigue = None;
     let mut calibrated_cyclic = None;
     let mut sum2 = None;
+    let mut fatigue_scatter = None;
     if let Some(f) = &c.fatigue {
         let st = &f.stage;
         let mut scene = f.scene.clone();
@@ -282,7 +293,7 @@ pub fn run_campaign(
         }
         if st.specimens == 1 {
             eprintln!(
-                "note: {}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): its parameter ranges leave out that packing's own bias and can miss the truth (README, \"The shipped campaign\")",
+                "note: {}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): the fit follows that packing's own lives, and its ranges are wide (README, \"The shipped campaign\")",
                 c.path.display()
             );
         }
@@ -339,12 +350,18 @@ pub fn run_campaign(
         let confirm2 = ctx2
             .evaluate(std::slice::from_ref(&s2.optimum), &fresh2, Purpose::Confirm)?
             .remove(0);
-        let noise2 = s2.optimum_misfit.unwrap_or(0.0).max(0.05);
+        // Noise scale: the data's own test-to-test scatter (module `scatter`), as stage 1 uses
+        // the beam-to-beam scatter, or the optimum's misfit if larger; at least 0.05.
+        let fs = scatter::FatigueScatter::of(&f.sn, &f.degradation);
+        let weights = (st.sn_weight, st.degradation_weight);
+        let noise2 =
+            scatter::expected_fatigue_misfit(&fs, weights, st.specimens, s2.optimum_misfit, 0.05);
+        fatigue_scatter = Some(fs);
         let mut s = summarise(
             &s2,
             &confirm2,
             &st.parameters,
-            noise2,
+            (fs.expected_misfit(weights, st.specimens), noise2),
             opts.targets.1,
             c.file.seed + 2,
         );
@@ -374,6 +391,7 @@ pub fn run_campaign(
             .fatigue
             .as_ref()
             .map_or(vec![], |f| f.static_failures.clone()),
+        fatigue_data_scatter: fatigue_scatter,
         dem_evaluations,
         dem_evaluations_reused: reused,
         surrogate_q2: q2,
@@ -422,17 +440,32 @@ fn ultimate(
     Ok(p)
 }
 
+/// The Paris rate at the ridge's pivot, if `paris_c` and `paris_m` are both free.
+fn pivot(post: &Posterior, params: &[Parameter], at: &[f64]) -> Option<ParisPivot> {
+    let find = |name: &str| params.iter().position(|p| p.name == name);
+    let (ic, im) = (find("paris_c")?, find("paris_m")?);
+    let (pc, pm) = (&params[ic], &params[im]);
+    let truth = pc.truth.zip(pm.truth);
+    paris_pivot(
+        post,
+        &|u| pc.value(u[ic]).ln(),
+        &|u| pm.value(u[im]),
+        at,
+        truth,
+    )
+}
+
 fn summarise(
     s: &SearchOutcome,
     confirm: &Evaluation,
     params: &[Parameter],
-    noise: f64,
+    (expected, noise): (Option<f64>, f64),
     target: f64,
     seed: u64,
 ) -> StageSummary {
     let d = params.len();
-    let (marginals, correlation, ess) =
-        posterior(&|u| s.surrogate.misfit(u), d, noise, 20_000, seed ^ 0xABCD);
+    let post = Posterior::sample(&|u| s.surrogate.misfit(u), d, noise, 20_000, seed ^ 0xABCD);
+    let (marginals, correlation) = (post.marginals(), post.correlation());
     let (theta, nugget) = s.surrogate.hyper();
     let parameters = params
         .iter()
@@ -480,8 +513,10 @@ fn summarise(
             .fold(0.0, |a: f64, v| a.max(v.abs())),
         surrogate_length_scales: theta,
         surrogate_nugget: nugget,
+        expected_misfit: expected,
         noise_scale: noise,
-        posterior_effective_samples: ess,
+        posterior_effective_samples: post.effective_samples,
+        paris_pivot: pivot(&post, params, &s.optimum),
         points: s.evaluations.len(),
         dem_runs: runs + confirm.dem_runs,
         dem_runs_to_target: to_target,

@@ -1,9 +1,7 @@
 //! One calibration stage: maximin Latin hypercube → GP of the log misfit → expected
 //! improvement infill with true DEM runs → Nelder–Mead on the GP mean → the optimum run on
-//! the calibration packings → posterior over the surrogate.
+//! the calibration packings (the posterior over the surrogate is in `posterior.rs`).
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::database::{Evaluation, Purpose};
@@ -393,113 +391,6 @@ pub fn surrogate_minimum(
         }
     }
     best.0
-}
-
-/// Posterior summary of one parameter.
-#[derive(Debug, Clone, Serialize)]
-pub struct Marginal {
-    /// Posterior mean (unit cube).
-    pub mean_unit: f64,
-    /// Posterior standard deviation (unit cube; a uniform has 0.289).
-    pub sd_unit: f64,
-    /// 2.5 % and 97.5 % quantiles (unit cube).
-    pub range95_unit: (f64, f64),
-}
-
-/// Posterior over the unit cube from the surrogate: a uniform prior on the bounds, likelihood
-/// exp(−m(u)²/(2s²)) with m the GP-mean misfit and s the noise scale of the misfit, by
-/// self-normalised importance sampling of `samples` uniform points. When the posterior is
-/// too narrow for that (Kish effective sample size < 200), the sampling box shrinks to the
-/// weighted points' range ± 4 sd and is drawn again (at most four times). Returns the
-/// marginals, the correlation matrix and the final effective sample size.
-pub fn posterior(
-    misfit: &dyn Fn(&[f64]) -> f64,
-    dims: usize,
-    noise: f64,
-    samples: usize,
-    seed: u64,
-) -> (Vec<Marginal>, Vec<Vec<f64>>, f64) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut lo, mut hi) = (vec![0.0; dims], vec![1.0; dims]);
-    let mut round = 0;
-    loop {
-        let pts: Vec<Vec<f64>> = (0..samples)
-            .map(|_| {
-                (0..dims)
-                    .map(|k| lo[k] + (hi[k] - lo[k]) * rng.random::<f64>())
-                    .collect()
-            })
-            .collect();
-        let logw: Vec<f64> = pts
-            .iter()
-            .map(|u| -0.5 * (misfit(u) / noise).powi(2))
-            .collect();
-        let top = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let w: Vec<f64> = logw.iter().map(|l| (l - top).exp()).collect();
-        let sw: f64 = w.iter().sum();
-        let ess = sw * sw / w.iter().map(|v| v * v).sum::<f64>();
-        let mean: Vec<f64> = (0..dims)
-            .map(|k| pts.iter().zip(&w).map(|(p, w)| p[k] * w).sum::<f64>() / sw)
-            .collect();
-        let cov = |a: usize, b: usize| {
-            pts.iter()
-                .zip(&w)
-                .map(|(p, w)| (p[a] - mean[a]) * (p[b] - mean[b]) * w)
-                .sum::<f64>()
-                / sw
-        };
-        if ess < 200.0 && round < 4 {
-            round += 1;
-            for k in 0..dims {
-                let (a, b) = pts
-                    .iter()
-                    .zip(&w)
-                    .filter(|(_, w)| **w > 1e-6)
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (p, _)| {
-                        (a.min(p[k]), b.max(p[k]))
-                    });
-                let sd = cov(k, k).sqrt().max(1e-4);
-                lo[k] = (a - 4.0 * sd).max(lo[k]);
-                hi[k] = (b + 4.0 * sd).min(hi[k]);
-            }
-            continue;
-        }
-        let marginals = (0..dims)
-            .map(|k| {
-                let mut idx: Vec<usize> = (0..samples).collect();
-                idx.sort_by(|&a, &b| pts[a][k].total_cmp(&pts[b][k]));
-                let q = |p: f64| {
-                    let mut acc = 0.0;
-                    for &i in &idx {
-                        acc += w[i] / sw;
-                        if acc >= p {
-                            return pts[i][k];
-                        }
-                    }
-                    hi[k]
-                };
-                Marginal {
-                    mean_unit: mean[k],
-                    sd_unit: cov(k, k).sqrt(),
-                    range95_unit: (q(0.025), q(0.975)),
-                }
-            })
-            .collect();
-        let corr = (0..dims)
-            .map(|a| {
-                (0..dims)
-                    .map(|b| cov(a, b) / (cov(a, a) * cov(b, b)).sqrt().max(1e-300))
-                    .collect()
-            })
-            .collect();
-        return (marginals, corr, ess);
-    }
-}
-
-/// Whether the data constrain a parameter: its posterior sd in the unit cube is below 0.2 (a
-/// uniform over the bounds has 0.289).
-pub fn is_identifiable(m: &Marginal) -> bool {
-    m.sd_unit < 0.2
 }
 
 #[cfg(test)]
