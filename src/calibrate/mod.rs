@@ -78,6 +78,10 @@ pub struct FittedParameter {
     pub range95: (f64, f64),
     /// Posterior sd in the unit cube (uniform: 0.289).
     pub sd_unit: f64,
+    /// Posterior sd of ln(value), about the relative sd: how closely the data pin the value,
+    /// whatever the bounds (0.1: to about ±10 %). `None` for a parameter whose bounds reach 0
+    /// or below.
+    pub relative_sd: Option<f64>,
     /// False when the data given hardly constrain it (posterior sd ≥ 0.2 in the unit cube).
     pub identifiable: bool,
     /// The value the twin data were generated with, if the campaign states it.
@@ -469,22 +473,30 @@ fn summarise(
     let (theta, nugget) = s.surrogate.hyper();
     let parameters = params
         .iter()
+        .enumerate()
         .zip(&marginals)
         .zip(&s.optimum)
-        .map(|((p, m), &u): ((&Parameter, &Marginal), &f64)| {
-            let value = p.value(u);
-            let true_value = p.truth;
-            FittedParameter {
-                name: p.name.clone(),
-                value,
-                posterior_mean: p.value(m.mean_unit),
-                range95: (p.value(m.range95_unit.0), p.value(m.range95_unit.1)),
-                sd_unit: m.sd_unit,
-                identifiable: is_identifiable(m),
-                true_value,
-                relative_error: true_value.map(|t| (value - t) / t),
-            }
-        })
+        .map(
+            |(((k, p), m), &u): (((usize, &Parameter), &Marginal), &f64)| {
+                let value = p.value(u);
+                let true_value = p.truth;
+                // Precision independent of the bounds: the posterior sd of ln(value).
+                let relative_sd = (p.lower > 0.0)
+                    .then(|| post.covariance_of(&|x| p.value(x[k]).ln(), &|x| p.value(x[k]).ln()))
+                    .map(f64::sqrt);
+                FittedParameter {
+                    name: p.name.clone(),
+                    value,
+                    posterior_mean: p.value(m.mean_unit),
+                    range95: (p.value(m.range95_unit.0), p.value(m.range95_unit.1)),
+                    sd_unit: m.sd_unit,
+                    relative_sd,
+                    identifiable: is_identifiable(m),
+                    true_value,
+                    relative_error: true_value.map(|t| (value - t) / t),
+                }
+            },
+        )
         .collect();
     let mut runs = 0;
     let mut to_target = None;
