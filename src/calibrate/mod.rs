@@ -7,7 +7,8 @@
 //! improvement infill with true DEM runs ([`infill`]), Nelder–Mead on the GP mean, the
 //! optimum run on the calibration packings, and a confirmation on fresh packings. Every DEM
 //! evaluation is kept in the run database ([`database`]). Uncertainty: an importance-sampled
-//! posterior over the surrogate ([`stage::posterior`]).
+//! posterior over the surrogate ([`posterior`]), its noise scale from the data's own scatter
+//! ([`scatter`]).
 //!
 //! Packing noise: every point of a stage runs on the same calibration packings (common
 //! random numbers), so the misfit surface is a smooth function of the parameters and the
@@ -125,8 +126,8 @@ pub struct StageSummary {
     pub noise_scale: f64,
     /// Kish effective sample size of the posterior sampling.
     pub posterior_effective_samples: f64,
-    /// When both Paris C and m are free: the Paris rate at the ΔK where the data pin it (the
-    /// pivot of the C–m ridge), with its range.
+    /// When both Paris C and m are free: their best-determined combination, the Paris rate
+    /// C·ΔK*^m at the ΔK* where its posterior spread is smallest, with its range.
     pub paris_pivot: Option<ParisPivot>,
     /// Parameter points evaluated with the DEM.
     pub points: usize,
