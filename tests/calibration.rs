@@ -270,6 +270,18 @@ fn bad_campaigns_are_refused_naming_the_field() {
              [[fatigue.parameters]]\nname = \"paris_m\"\nlower = 0.8\nupper = 2.0\n",
             "fatigue.static_failure_cycles",
         ),
+        (
+            "a design too small for the first surrogate",
+            "initial_points = 2\n[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\nupper = 200.0\n",
+            "monotonic.initial_points",
+        ),
+        (
+            "the same in stage 2, named at its own line (13), not at stage 1's (6)",
+            "initial_points = 5\n[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\nupper = 200.0\n\
+             [fatigue]\nscene = \"cyclic.toml\"\ninitial_points = 2\n\
+             [[fatigue.parameters]]\nname = \"paris_m\"\nlower = 0.8\nupper = 2.0\n",
+            "camp.toml:13: field `fatigue.initial_points`",
+        ),
     ];
     for (what, params, expect) in cases {
         let p = write("camp.toml", &format!("{base}{params}"));

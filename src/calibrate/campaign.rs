@@ -177,15 +177,24 @@ pub struct Campaign {
 }
 
 fn bad(file: &str, text: &str, key: &str, value: String, allowed: String) -> InputError {
+    // The line: the first that starts with the key's last part, after the key's section
+    // header if it has one (`fatigue.specimens` is looked for below `[fatigue]`).
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let start = key
+        .split_once('.')
+        .and_then(|(section, _)| {
+            let header = format!("[{section}]");
+            text.lines().position(|l| l.trim() == header)
+        })
+        .unwrap_or(0);
     InputError {
         file: file.into(),
         line: text
             .lines()
-            .position(|l| {
-                l.trim_start()
-                    .starts_with(key.rsplit('.').next().unwrap_or(key))
-            })
-            .map(|k| k + 1),
+            .enumerate()
+            .skip(start)
+            .find(|(_, l)| l.trim_start().starts_with(last))
+            .map(|(k, _)| k + 1),
         field: key.into(),
         value,
         allowed,
@@ -208,6 +217,7 @@ impl Campaign {
         let base = path.parent().unwrap_or(Path::new("."));
         let m = &file.monotonic;
         check_stage(&name, &text, "monotonic", &m.parameters, false)?;
+        check_design(&name, &text, "monotonic", m.initial_points)?;
         if m.specimens == 0 || m.specimens > 64 {
             return Err(bad(
                 &name,
@@ -259,6 +269,7 @@ impl Campaign {
             None => None,
             Some(f) => {
                 check_stage(&name, &text, "fatigue", &f.parameters, true)?;
+                check_design(&name, &text, "fatigue", f.initial_points)?;
                 if let Some(cap) = f.life_cap
                     && !(cap > 1.0 && cap.is_finite())
                 {
@@ -342,6 +353,26 @@ impl Campaign {
             curves,
             fatigue,
         })
+    }
+}
+
+/// The initial design must give the first surrogate enough points: 3 (the curve emulator's
+/// minimum; a GP through 2 points has no shape to learn either).
+fn check_design(
+    file: &str,
+    text: &str,
+    stage: &str,
+    initial_points: Option<usize>,
+) -> Result<(), InputError> {
+    match initial_points {
+        Some(n) if n < 3 => Err(bad(
+            file,
+            text,
+            &format!("{stage}.initial_points"),
+            n.to_string(),
+            "at least 3 (the first surrogate is fitted to the initial design)".into(),
+        )),
+        _ => Ok(()),
     }
 }
 

@@ -1,0 +1,151 @@
+//! Stage 2 of a calibration end to end on the tiny beams: P_ult runs, cyclic DEM runs at the
+//! data's stress ratio, the S–N misfit, the posterior with its noise scale from the data's
+//! own scatter, a calibrated cyclic scene that `cemdem run` accepts, and a rerun that finds
+//! every DEM run in the run database. Stage 1 is pinned (bounds ±0.1 %), so the test is
+//! about the fatigue stage's plumbing, not about recovery (that is `calibration.rs` for
+//! stage 1 and README, "The shipped campaign", for stage 2).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn cemdem(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cemdem"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+fn abs(p: &str) -> PathBuf {
+    std::fs::canonicalize(p).unwrap()
+}
+
+/// A campaign on one generated monotonic curve and two S–N lives at SR 0.95, fitting Paris
+/// C alone over a range where the tiny beam fails within tens of cycles.
+fn campaign(d: &Path) -> PathBuf {
+    let o = cemdem(&[
+        "twin",
+        "tests/data/tiny_monotonic.toml",
+        "--seeds",
+        "11",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Lives 12 and 30 at one stress ratio: a pooled sd of log10(30/12)/√2 decades.
+    let sn = d.join("sn.csv");
+    std::fs::write(
+        &sn,
+        "stress_ratio,cycles_to_failure,runout\n0.95,12,0\n0.95,30,0\n",
+    )
+    .unwrap();
+    let text = format!(
+        r#"name = "fatigue_plumbing"
+seed = 5
+fidelity = "standard"
+
+[monotonic]
+scene = "{mono}"
+curves = ["{curve}"]
+specimens = 1
+initial_points = 3
+infill_points = 0
+confirm_specimens = 1
+
+[[monotonic.parameters]]
+name = "contact_modulus_gpa"
+lower = 1.5485
+upper = 1.5515
+
+[fatigue]
+scene = "{cyc}"
+sn = "{sn}"
+specimens = 1
+initial_points = 3
+infill_points = 0
+confirm_specimens = 1
+life_cap = 3
+
+[[fatigue.parameters]]
+name = "paris_c"
+lower = 5e-10
+upper = 5e-9
+scale = "log"
+"#,
+        mono = abs("tests/data/tiny_monotonic.toml").display(),
+        curve = d.join("beam_11.csv").display(),
+        cyc = abs("tests/data/tiny_cyclic.toml").display(),
+        sn = sn.display(),
+    );
+    let p = d.join("campaign.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn fatigue_stage_runs_end_to_end_with_its_noise_from_the_data_scatter() {
+    let d = std::env::temp_dir().join(format!("cemdem-cal2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let camp = campaign(&d);
+    let out = d.join("out");
+    let args = [
+        "calibrate",
+        camp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = cemdem(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    let f = &s["fatigue"];
+
+    // The data's scatter, as pooled from the S–N file, and the noise scale built on it.
+    let sigma = (30f64 / 12.0).log10() / 2f64.sqrt();
+    let measured = s["fatigue_data_scatter"]["sn_decades"].as_f64().unwrap();
+    assert!((measured - sigma).abs() < 1e-12, "{measured} vs {sigma}");
+    let expected = f["expected_misfit"].as_f64().unwrap();
+    assert!((expected - sigma * 2f64.sqrt()).abs() < 1e-12, "{expected}");
+    let misfit = f["misfit_calibration_packings"].as_f64().unwrap();
+    assert!(misfit.is_finite() && misfit >= 0.0, "{misfit}");
+    let noise = f["noise_scale"].as_f64().unwrap();
+    assert_eq!(noise, expected.max(misfit).max(0.05));
+
+    // One free Paris parameter: no C–m pivot; a finite precision.
+    assert!(f["paris_pivot"].is_null());
+    let c = &f["parameters"][0];
+    assert_eq!(c["name"], "paris_c");
+    let value = c["value"].as_f64().unwrap();
+    assert!((5e-10..=5e-9).contains(&value), "{value}");
+    assert!(c["relative_sd"].as_f64().unwrap() > 0.0);
+
+    // The calibrated cyclic scene carries the fitted C and is one `cemdem run` accepts.
+    let cyclic = out.join("calibrated_cyclic.toml");
+    let text = std::fs::read_to_string(&cyclic).unwrap();
+    let table: toml::Table = text.parse().unwrap();
+    let written = table["fatigue"]["paris_c"].as_float().unwrap();
+    assert!(
+        (written / value - 1.0).abs() < 1e-12,
+        "{written} vs {value}"
+    );
+    let run = d.join("run");
+    let o = cemdem(&[
+        "run",
+        cyclic.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // A rerun finds every DEM run (P_ult and cyclic included) in the run database.
+    let o = cemdem(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = summary(&out);
+    assert_eq!(again["dem_evaluations_reused"], again["dem_evaluations"]);
+    assert_eq!(again["fatigue"]["parameters"][0]["value"], c["value"]);
+}
