@@ -445,11 +445,15 @@ fn ultimate(
     Ok(p)
 }
 
-/// The Paris rate at the ridge's pivot, if `paris_c` and `paris_m` are both free.
+/// The Paris rate at the ridge's pivot, if `paris_c` (bounds above 0) and `paris_m` are
+/// both free.
 fn pivot(post: &Posterior, params: &[Parameter], at: &[f64]) -> Option<ParisPivot> {
     let find = |name: &str| params.iter().position(|p| p.name == name);
     let (ic, im) = (find("paris_c")?, find("paris_m")?);
     let (pc, pm) = (&params[ic], &params[im]);
+    if pc.lower <= 0.0 {
+        return None;
+    }
     let truth = pc.truth.zip(pm.truth);
     paris_pivot(
         post,
