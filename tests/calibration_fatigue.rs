@@ -1,9 +1,9 @@
 //! Stage 2 of a calibration end to end on the tiny beams: P_ult runs, cyclic DEM runs at the
 //! data's stress ratio, the S–N misfit, the posterior with its noise scale from the data's
-//! own scatter, a calibrated cyclic scene that `cemdem run` accepts, and a rerun that finds
-//! every DEM run in the run database. Stage 1 is pinned (bounds ±0.1 %), so the test is
-//! about the fatigue stage's plumbing, not about recovery (that is `calibration.rs` for
-//! stage 1 and README, "The shipped campaign", for stage 2).
+//! own scatter, a calibrated cyclic scene that `cemdem run` accepts (at the preset stage 2 ran
+//! at), and a rerun that finds every DEM run in the run database. Stage 1 is pinned (bounds
+//! ±0.1 %), so the test is about the fatigue stage's plumbing, not about recovery (that is
+//! `calibration.rs` for stage 1 and README, "The shipped campaign", for stage 2).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -43,7 +43,7 @@ fn campaign(d: &Path) -> PathBuf {
     let text = format!(
         r#"name = "fatigue_plumbing"
 seed = 5
-fidelity = "standard"
+fidelity = "screening"
 
 [monotonic]
 scene = "{mono}"
@@ -66,6 +66,7 @@ initial_points = 3
 infill_points = 0
 confirm_specimens = 1
 life_cap = 3
+fidelity = "standard"
 
 [[fatigue.parameters]]
 name = "paris_c"
@@ -133,6 +134,13 @@ fn fatigue_stage_runs_end_to_end_with_its_noise_from_the_data_scatter() {
         (written / value - 1.0).abs() < 1e-12,
         "{written} vs {value}"
     );
+    // Each calibrated scene names the preset its stage ran at.
+    assert_eq!(table["fidelity"]["preset"].as_str(), Some("standard"));
+    let mono: toml::Table = std::fs::read_to_string(out.join("calibrated.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(mono["fidelity"]["preset"].as_str(), Some("screening"));
     let run = d.join("run");
     let o = cemdem(&[
         "run",

@@ -21,13 +21,14 @@ fn svg_atomic(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()>
 }
 
 /// The original scene (before the campaign's preset) with `values` set, its grading copied
-/// beside it and the campaign's preset named, as TOML text.
+/// beside it and the preset its stage ran at named (`preset`: none keeps the scene's own),
+/// as TOML text.
 fn calibrated_scene_text(
     original: &Path,
     out: &Path,
     sets: &[(&[Parameter], &[f64])],
     fatigue: Option<&crate::io::scene::FatigueSection>,
-    c: &Campaign,
+    preset: Option<crate::io::fidelity::Preset>,
     header: &str,
 ) -> Result<String> {
     let scene = Scene::load(original)?;
@@ -47,7 +48,9 @@ fn calibrated_scene_text(
     let grading_dst = out.join("grading.csv");
     std::fs::copy(&grading_src, &grading_dst).map_err(|e| Error::io(&grading_src, e))?;
     file.specimen.grading_file = PathBuf::from("grading.csv");
-    file.fidelity.preset = c.file.fidelity;
+    if preset.is_some() {
+        file.fidelity.preset = preset;
+    }
     let body = toml::to_string(&file).map_err(|e| Error::Other(e.to_string()))?;
     Ok(format!("{header}{body}"))
 }
@@ -76,7 +79,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         out,
         &[(&m.parameters, &run.monotonic.optimum)],
         fat_section.as_ref(),
-        c,
+        c.file.fidelity,
         &header(c, "Monotonic scene"),
     )?;
     let p = out.join("calibrated.toml");
@@ -91,7 +94,8 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
                 (&f.stage.parameters, &s2.optimum),
             ],
             None,
-            c,
+            // Stage 2 runs at its own preset if it names one (as `Campaign::load` does).
+            f.stage.fidelity.or(c.file.fidelity),
             &header(c, "Cyclic scene"),
         )?;
         let p = out.join("calibrated_cyclic.toml");
