@@ -4,6 +4,9 @@
 //! reuses the run database, `--resume` after a kill loses and repeats nothing, and bad
 //! campaign input is refused with the field named.
 
+mod common;
+
+use common::{cemdem, summary};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -17,15 +20,6 @@ fn dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn cemdem(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_cemdem"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .output()
-        .unwrap()
 }
 
 /// Eight twin beams (seeds 101–108) at E0 = 2 GPa, σt0 = C0 = 90 kPa.
@@ -88,10 +82,6 @@ truth = {TRUE_SIGMA}
     let p = d.join("campaign.toml");
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn summary(out: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
 fn params(s: &serde_json::Value) -> Vec<f64> {

@@ -5,17 +5,10 @@
 //! ±0.1 %), so the test is about the fatigue stage's plumbing, not about recovery (that is
 //! `calibration.rs` for stage 1 and README, "The shipped campaign", for stage 2).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+mod common;
 
-fn cemdem(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_cemdem"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .output()
-        .unwrap()
-}
+use common::{cemdem, summary};
+use std::path::{Path, PathBuf};
 
 fn abs(p: &str) -> PathBuf {
     std::fs::canonicalize(p).unwrap()
@@ -82,10 +75,6 @@ scale = "log"
     let p = d.join("campaign.toml");
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn summary(out: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
 #[test]
