@@ -43,7 +43,7 @@ use database::{Database, Evaluation, Purpose, key};
 use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
-use posterior::{Marginal, ParisPivot, Posterior, is_identifiable, paris_pivot};
+use posterior::{Marginal, ParisPivot, Posterior, is_identifiable, noise_scale, paris_pivot};
 use stage::{SearchOutcome, SearchPlan, SurrogateKind, search};
 
 use crate::ensemble::member_seed;
@@ -259,7 +259,7 @@ pub fn run_campaign(
     // mean over `specimens` packings.
     let expected =
         target.beam_scatter * (1.0 / target.beams.max(1) as f64 + 1.0 / m.specimens as f64).sqrt();
-    let noise1 = expected.max(s1.optimum_misfit.unwrap_or(0.0)).max(1e-3);
+    let noise1 = noise_scale(Some(expected), s1.optimum_misfit, 1e-3);
     let sum1 = summarise(
         &s1,
         &confirm1,
@@ -358,15 +358,14 @@ pub fn run_campaign(
         // Noise scale: the data's own test-to-test scatter (module `scatter`), as stage 1 uses
         // the beam-to-beam scatter, or the optimum's misfit if larger; at least 0.05.
         let fs = scatter::FatigueScatter::of(&f.sn, &f.degradation);
-        let weights = (st.sn_weight, st.degradation_weight);
-        let noise2 =
-            scatter::expected_fatigue_misfit(&fs, weights, st.specimens, s2.optimum_misfit, 0.05);
+        let expected2 = fs.expected_misfit((st.sn_weight, st.degradation_weight), st.specimens);
+        let noise2 = noise_scale(expected2, s2.optimum_misfit, 0.05);
         fatigue_scatter = Some(fs);
         let mut s = summarise(
             &s2,
             &confirm2,
             &st.parameters,
-            (fs.expected_misfit(weights, st.specimens), noise2),
+            (expected2, noise2),
             opts.targets.1,
             c.file.seed + 2,
         );

@@ -162,6 +162,16 @@ impl Posterior {
     }
 }
 
+/// The noise scale of a stage's misfit: the misfit expected at the truth from the data's own
+/// scatter, or the misfit at the calibrated point if larger (the model cannot fit better
+/// than it does), at least `floor`.
+pub fn noise_scale(expected: Option<f64>, optimum: Option<f64>, floor: f64) -> f64 {
+    expected
+        .unwrap_or(0.0)
+        .max(optimum.unwrap_or(0.0))
+        .max(floor)
+}
+
 /// Whether the data constrain a parameter: its posterior sd in the unit cube is below 0.2 (a
 /// uniform over the bounds has 0.289).
 pub fn is_identifiable(m: &Marginal) -> bool {

@@ -8,7 +8,8 @@
 //! ratio (on the cycles where the curves overlap). The fatigue misfit compares the model,
 //! averaged over its packings, with each data point on its own, so the misfit expected at the
 //! true parameters from scatter alone is σ·√(1 + 1/packings) for each part, combined with
-//! the weights as the misfit is ([`expected_fatigue_misfit`]).
+//! the weights as the misfit is ([`FatigueScatter::expected_misfit`]; the noise scale built on
+//! it is [`super::posterior::noise_scale`]).
 
 use super::misfit::interpolate;
 use crate::io::lab_data::{DegradationCurve, SnPoint};
@@ -123,24 +124,9 @@ fn curve_scatter(curves: &[&DegradationCurve]) -> Vec<(f64, usize)> {
         .collect()
 }
 
-/// The stage-2 noise scale: the larger of the misfit at the optimum and the misfit expected
-/// from the data's scatter (see the module docs), at least `floor`.
-pub fn expected_fatigue_misfit(
-    scatter: &FatigueScatter,
-    weights: (f64, f64),
-    packings: usize,
-    optimum_misfit: Option<f64>,
-    floor: f64,
-) -> f64 {
-    scatter
-        .expected_misfit(weights, packings)
-        .unwrap_or(0.0)
-        .max(optimum_misfit.unwrap_or(0.0))
-        .max(floor)
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::posterior::noise_scale;
     use super::*;
 
     fn pt(stress_ratio: f64, cycles: f64, runout: bool) -> SnPoint {
@@ -198,14 +184,9 @@ mod tests {
         // The noise scale takes the larger of the expected misfit, the optimum's and the floor.
         let e = s.expected_misfit((0.0, 2.0), 1).expect("measured");
         assert!((e - (2.0 * 0.005f64).sqrt() * 2f64.sqrt()).abs() < 1e-12);
-        assert_eq!(
-            expected_fatigue_misfit(&s, (0.0, 2.0), 1, Some(0.5), 0.05),
-            0.5
-        );
-        assert_eq!(
-            expected_fatigue_misfit(&s, (0.0, 2.0), 1, Some(0.01), 0.05),
-            e
-        );
-        assert_eq!(expected_fatigue_misfit(&s, (0.0, 0.0), 1, None, 0.05), 0.05);
+        let noise = |w, optimum| noise_scale(s.expected_misfit(w, 1), optimum, 0.05);
+        assert_eq!(noise((0.0, 2.0), Some(0.5)), 0.5);
+        assert_eq!(noise((0.0, 2.0), Some(0.01)), e);
+        assert_eq!(noise((0.0, 0.0), None), 0.05);
     }
 }
