@@ -28,6 +28,7 @@ pub mod multifidelity;
 pub mod nm;
 pub mod outputs;
 pub mod params;
+pub mod pivot;
 pub mod posterior;
 pub mod scatter;
 pub mod stage;
@@ -43,7 +44,8 @@ use database::{Database, Evaluation, Purpose, key};
 use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
-use posterior::{Marginal, ParisPivot, Posterior, is_identifiable, noise_scale, paris_pivot};
+use pivot::{ParisPivot, RidgePoint, paris_pivot};
+use posterior::{Marginal, Posterior, is_identifiable, noise_scale};
 use stage::{SearchOutcome, SearchPlan, SurrogateKind, search};
 
 use crate::ensemble::member_seed;
@@ -127,7 +129,8 @@ pub struct StageSummary {
     /// Kish effective sample size of the posterior sampling.
     pub posterior_effective_samples: f64,
     /// When both Paris C and m are free: their best-determined combination, the Paris rate
-    /// C·ΔK*^m at the ΔK* where its posterior spread is smallest, with its range.
+    /// C·ΔK*^m at the ΔK* whose rate best explains the evaluated misfits, with its range
+    /// ([`pivot`]).
     pub paris_pivot: Option<ParisPivot>,
     /// Parameter points evaluated with the DEM.
     pub points: usize,
@@ -445,16 +448,29 @@ fn ultimate(
 }
 
 /// The Paris rate at the ridge's pivot, if `paris_c` (bounds above 0) and `paris_m` are
-/// both free.
-fn pivot(post: &Posterior, params: &[Parameter], at: &[f64]) -> Option<ParisPivot> {
+/// both free, found from the stage's evaluated points.
+fn pivot(
+    post: &Posterior,
+    params: &[Parameter],
+    evaluations: &[Evaluation],
+    at: &[f64],
+) -> Option<ParisPivot> {
     let find = |name: &str| params.iter().position(|p| p.name == name);
     let (ic, im) = (find("paris_c")?, find("paris_m")?);
     let (pc, pm) = (&params[ic], &params[im]);
     if pc.lower <= 0.0 {
         return None;
     }
+    let points: Vec<RidgePoint> = evaluations
+        .iter()
+        .filter_map(|e| {
+            let f = e.misfit?;
+            Some((pc.value(e.unit[ic]).ln(), pm.value(e.unit[im]), f))
+        })
+        .collect();
     let truth = pc.truth.zip(pm.truth);
     paris_pivot(
+        &points,
         post,
         &|u| pc.value(u[ic]).ln(),
         &|u| pm.value(u[im]),
@@ -532,7 +548,7 @@ fn summarise(
         expected_misfit: expected,
         noise_scale: noise,
         posterior_effective_samples: post.effective_samples,
-        paris_pivot: pivot(&post, params, &s.optimum),
+        paris_pivot: pivot(&post, params, &s.evaluations, &s.optimum),
         points: s.evaluations.len(),
         dem_runs: runs + confirm.dem_runs,
         dem_runs_to_target: to_target,

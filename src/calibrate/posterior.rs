@@ -1,6 +1,7 @@
 //! Posterior over a stage's unit cube from its surrogate, by self-normalised importance
 //! sampling: marginals, correlations, identifiability, and the posterior of quantities
-//! derived from the parameters (such as the Paris rate at the ridge's pivot, [`paris_pivot`]).
+//! derived from the parameters (such as the Paris rate at the ridge's pivot,
+//! [`super::pivot::paris_pivot`]).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -178,92 +179,9 @@ pub fn is_identifiable(m: &Marginal) -> bool {
     m.sd_unit < 0.2
 }
 
-/// The combination of Paris C and m that the data determine.
-///
-/// Fatigue lives constrain the Paris rate C·ΔK^m near the stress-intensity ranges the tiring
-/// bonds see, not C and m apart: the posterior lies along a ridge of constant rate. The
-/// ridge's pivot is the ΔK* at which ln(C·ΔK^m) = ln C + m ln ΔK has the smallest posterior
-/// variance, ln ΔK* = −cov(ln C, m)/var(m). The rate there, C·ΔK*^m (m per cycle: the
-/// fatigue length a bond of unit length loses per cycle, dD_f/dN = C·ΔK^m/d), is the best
-/// determined combination; m, at a fixed rate at ΔK*, is the other. When the posterior is
-/// broad, the bounds cut the ridge and ΔK* says more about them than about the bonds (the
-/// shipped campaigns give ΔK* of 40–70 Pa·√m, while the tiring bonds see several kPa·√m,
-/// Δσ ≈ 65 kPa over bonds 2–10 mm wide): then `sd_decades`,
-/// the spread of even the best combination, is the figure to read.
-#[derive(Debug, Clone, Serialize)]
-pub struct ParisPivot {
-    /// ΔK* (Pa·√m).
-    pub reference_dk_pa_sqrt_m: f64,
-    /// C·ΔK*^m at the calibrated point (m per cycle).
-    pub rate: f64,
-    /// Posterior 95 % range of the rate.
-    pub range95: (f64, f64),
-    /// Posterior sd of log10 of the rate (decades).
-    pub sd_decades: f64,
-    /// The rate at ΔK* of the true C and m, for twin data.
-    pub true_value: Option<f64>,
-    /// Relative error against `true_value`.
-    pub relative_error: Option<f64>,
-}
-
-/// The posterior of the Paris rate at the ridge's pivot ([`ParisPivot`]). `ln_c(u)` and
-/// `m(u)` give ln C and m at a unit point, `at` is the calibrated point, and `truth` the true
-/// (C, m) if known. `None` if m does not vary in the posterior.
-pub fn paris_pivot(
-    post: &Posterior,
-    ln_c: &dyn Fn(&[f64]) -> f64,
-    m: &dyn Fn(&[f64]) -> f64,
-    at: &[f64],
-    truth: Option<(f64, f64)>,
-) -> Option<ParisPivot> {
-    let var_m = post.covariance_of(m, m);
-    if var_m <= 0.0 || !var_m.is_finite() {
-        return None;
-    }
-    let ln_dk = -post.covariance_of(ln_c, m) / var_m;
-    let ln_rate = |u: &[f64]| ln_c(u) + m(u) * ln_dk;
-    let marginal = post.marginal_of(&ln_rate);
-    let rate = ln_rate(at).exp();
-    let true_value = truth.map(|(c, mt)| c * (mt * ln_dk).exp());
-    Some(ParisPivot {
-        reference_dk_pa_sqrt_m: ln_dk.exp(),
-        rate,
-        range95: (marginal.range95_unit.0.exp(), marginal.range95_unit.1.exp()),
-        sd_decades: marginal.sd_unit / std::f64::consts::LN_10,
-        true_value,
-        relative_error: true_value.map(|t| (rate - t) / t),
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_ridge_posterior_has_its_pivot_where_the_rate_is_fixed() {
-        // Misfit zero along ln C + m ln ΔK0 = const with ΔK0 = 3000: u0 → ln C over
-        // [ln 1e-12, ln 1e-10], u1 → m over [0.8, 2.0]; the truth (1e-11, 1.3) is on the ridge.
-        // A narrow ridge (sd 0.1 in ln rate) gives ΔK* ≈ 2 930. A wide one is cut by the
-        // bounds, which tilts it: with noise 0.05 (sd 0.25) ΔK* is 2 300.
-        let ln_c = |u: &[f64]| (1e-12f64).ln() + u[0] * 100f64.ln();
-        let m = |u: &[f64]| 0.8 + 1.2 * u[1];
-        let ln_dk0 = 3000f64.ln();
-        let ridge = (1e-11f64).ln() + 1.3 * ln_dk0;
-        let misfit = move |u: &[f64]| (ln_c(u) + m(u) * ln_dk0 - ridge) / 5.0;
-        let post = Posterior::sample(&misfit, 2, 0.02, 20_000, 3);
-        // Along the ridge, C and m are strongly anticorrelated.
-        assert!(post.correlation()[0][1] < -0.9, "{:?}", post.correlation());
-        let at = [0.5, 0.5 / 1.2];
-        let p = paris_pivot(&post, &ln_c, &m, &at, Some((1e-11, 1.3))).expect("m varies");
-        assert!(
-            (p.reference_dk_pa_sqrt_m / 3000.0 - 1.0).abs() < 0.1,
-            "{p:?}"
-        );
-        // The rate at the pivot is well determined, and the truth's is inside its range.
-        assert!(p.sd_decades < 0.15, "{p:?}");
-        let t = p.true_value.expect("truth");
-        assert!(p.range95.0 < t && t < p.range95.1, "{p:?}");
-    }
 
     #[test]
     fn identifiability_is_a_narrow_marginal() {
