@@ -8,6 +8,7 @@ use super::CalibrationRun;
 use super::campaign::Campaign;
 use super::database::Evaluation;
 use super::params::{self, Parameter};
+use super::pivot::ParisPivot;
 use super::stage::SearchOutcome;
 use crate::error::{Error, Result};
 use crate::io::output::write_file_atomic;
@@ -317,8 +318,104 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
             &f.stage.parameters,
             target,
         )?);
+        if let Some(v) = run
+            .summary
+            .fatigue
+            .as_ref()
+            .and_then(|s| s.paris_pivot.as_ref())
+        {
+            files.push(ridge_figure(out, s2, &f.stage.parameters, v)?);
+        }
     }
     Ok(files)
+}
+
+/// `ridge_fatigue.svg`: the evaluated (m, C) points by misfit tercile, the line of constant
+/// Paris rate at ΔK* through the calibrated point, the calibrated point and the truth.
+fn ridge_figure(
+    out: &Path,
+    s: &SearchOutcome,
+    params: &[Parameter],
+    v: &ParisPivot,
+) -> Result<PathBuf> {
+    let find = |name: &str| params.iter().position(|p| p.name == name);
+    let (Some(ic), Some(im)) = (find("paris_c"), find("paris_m")) else {
+        return Err(Error::Other(
+            "ridge figure without paris_c and paris_m".into(),
+        ));
+    };
+    let (pc, pm) = (&params[ic], &params[im]);
+    let cm = |u: &[f64]| (pm.value(u[im]), pc.value(u[ic]));
+    let mut done: Vec<(f64, (f64, f64))> = s
+        .evaluations
+        .iter()
+        .filter_map(|e| Some((e.misfit?, cm(&e.unit))))
+        .collect();
+    done.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let third = done.len().div_ceil(3);
+    let tercile = |k: usize, label: &str, colour: usize| Series {
+        label: label.into(),
+        points: done
+            .iter()
+            .skip(k * third)
+            .take(third)
+            .map(|d| d.1)
+            .collect(),
+        colour,
+        line: false,
+        hollow: false,
+    };
+    let ln_dk = v.reference_dk_pa_sqrt_m.ln();
+    let line: Vec<(f64, f64)> = (0..=40)
+        .map(|i| pm.value(i as f64 / 40.0))
+        .map(|m| (m, v.rate * (-m * ln_dk).exp()))
+        .filter(|&(_, c)| c >= pc.lower && c <= pc.upper)
+        .collect();
+    let mut series = vec![
+        tercile(2, "evaluated: worst third of misfits", 0),
+        tercile(1, "evaluated: middle third", 2),
+        tercile(0, "evaluated: best third", 3),
+        Series {
+            label: format!(
+                "constant rate at ΔK* = {:.0} Pa·√m through the calibrated point",
+                v.reference_dk_pa_sqrt_m
+            ),
+            points: line,
+            colour: 1,
+            line: true,
+            hollow: false,
+        },
+        Series {
+            label: "calibrated".into(),
+            points: vec![cm(&s.optimum)],
+            colour: 1,
+            line: false,
+            hollow: false,
+        },
+    ];
+    if let (Some(c), Some(m)) = (pc.truth, pm.truth) {
+        series.push(Series {
+            label: "true (twin data)".into(),
+            points: vec![(m, c)],
+            colour: 4,
+            line: false,
+            hollow: true,
+        });
+    }
+    let p = out.join("ridge_fatigue.svg");
+    svg_atomic(&p, |t| {
+        write_xy_svg(
+            t,
+            &format!(
+                "Stage fatigue: Paris C against m (R² of the rate alone {:.2})",
+                v.misfit_r2
+            ),
+            ("Paris m", "Paris C (log)"),
+            (false, true),
+            &series,
+        )
+    })?;
+    Ok(p)
 }
 
 fn short(v: f64) -> String {

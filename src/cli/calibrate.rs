@@ -132,6 +132,19 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                         .unwrap_or_default()
                 );
             }
+            if let Some(v) = &st.paris_pivot {
+                println!(
+                    "  Paris rate at ΔK* = {:.0} Pa·√m {:>10.4e}  95 % {:.4e}–{:.4e} (the combination of C and m the data fix; R² {:.2}){}",
+                    v.reference_dk_pa_sqrt_m,
+                    v.rate,
+                    v.range95.0,
+                    v.range95.1,
+                    v.misfit_r2,
+                    v.relative_error
+                        .map(|e| format!("  (error {:+.1} %)", 100.0 * e))
+                        .unwrap_or_default()
+                );
+            }
             println!(
                 "  misfit {:.4} (calibration packings), {:.4} (fresh packings); surrogate Q² {:.3}",
                 st.misfit_calibration_packings.unwrap_or(f64::NAN),

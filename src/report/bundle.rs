@@ -39,6 +39,10 @@ pub fn caption(file: &str) -> String {
             "degradation_overlay",
             "Modulus degradation of every ensemble member.",
         ),
+        (
+            "ridge_fatigue",
+            "Calibration, stage fatigue: the evaluated Paris (m, C) points by misfit, and the line of constant rate C·ΔK*^m through the calibrated point (the combination the data fix).",
+        ),
         ("sn", "S–N curve: cycles to failure against stress ratio."),
         ("degradation", "Modulus degradation against cycles."),
     ];
