@@ -162,6 +162,31 @@ fn calibration_recovers_twin_parameters_and_resumes_without_loss() {
     assert_eq!(params(&again), p);
     assert_eq!(again["dem_evaluations_reused"], again["dem_evaluations"]);
 
+    // Changed lab data: the stored misfits are of the old data, so a rerun into the same
+    // folder is refused, naming the database and what to do.
+    let original = std::fs::read_to_string(&curves[0]).unwrap();
+    let mut lines: Vec<String> = original.lines().map(String::from).collect();
+    let mid = lines.len() / 2;
+    let (strain, stress) = lines[mid].split_once(',').unwrap();
+    let stress: f64 = stress.trim().parse().unwrap();
+    lines[mid] = format!("{strain},{}", stress * 1.01);
+    std::fs::write(&curves[0], lines.join("\n") + "\n").unwrap();
+    let o = cemdem(&[
+        "calibrate",
+        camp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "reused misfits of other data");
+    assert!(
+        err.contains("evaluations.jsonl")
+            && err.contains("other lab data")
+            && err.contains("--fresh"),
+        "{err}"
+    );
+    std::fs::write(&curves[0], original).unwrap();
+
     // Kill a fresh run part-way, resume it: the same result, and no point stored twice.
     let out2 = d.join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_cemdem"))

@@ -71,6 +71,11 @@ pub struct Evaluation {
     pub packing_curves: Vec<Vec<f64>>,
     /// Wall time of the point (s).
     pub wall_s: f64,
+    /// Fingerprint of the lab data the misfit was computed against
+    /// (`StageData::fingerprint`); `None` in records written before 2026-12-16 and in P_ult
+    /// records, which do not depend on the data.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<String>,
 }
 
 /// FNV-1a over a description of the point.
@@ -137,6 +142,11 @@ impl Database {
             file: Mutex::new(file),
             reused: Default::default(),
         })
+    }
+
+    /// The database file.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// A stored evaluation.

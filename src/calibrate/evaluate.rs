@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::database::{Database, Evaluation, Purpose, key};
 use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, mean_curve, sn_misfit};
 use super::params::{Parameter, apply};
-use crate::error::Result;
+use crate::error::{Error, InputError, Result};
 use crate::io::lab_data::{DegradationCurve, SnPoint};
 use crate::io::scene::Scene;
 use crate::run::run_monotonic_scene;
@@ -52,6 +52,22 @@ pub enum StageData<'a> {
 }
 
 impl StageData<'_> {
+    /// Fingerprint of the data the misfit is computed against (every value, the weights and,
+    /// in stage 2, the stress ratios run): a record made against other data must not be
+    /// reused, since its stored misfit is of those data.
+    pub fn fingerprint(&self) -> String {
+        let text = match self {
+            StageData::Monotonic(t) => format!("{t:?}"),
+            StageData::Fatigue {
+                sn,
+                degradation,
+                weights,
+                ..
+            } => format!("{sn:?} {degradation:?} {weights:?}"),
+        };
+        key("data", &[], &[], "", &text)
+    }
+
     /// Stress ratios the fatigue stage must run at.
     pub fn stress_ratios(&self) -> Vec<f64> {
         let StageData::Fatigue {
@@ -98,8 +114,23 @@ impl StageContext<'_> {
             ),
         };
         let k = key(self.stage, u, seeds, &self.fidelity, &context);
+        let data = self.data.fingerprint();
         if let Some(e) = self.db.get(&k) {
-            return Ok(e);
+            // Records written before fingerprints existed (`data` empty) are taken as made
+            // against these data.
+            return match &e.data {
+                Some(d) if *d != data => Err(Error::Input(InputError {
+                    file: self.db.path().display().to_string(),
+                    line: None,
+                    field: format!("stage {} point {}", self.stage, e.key),
+                    value: format!("run against other lab data (data fingerprint {d}, now {data})"),
+                    allowed: "a record whose stored misfit is of these data: rerun with --fresh \
+                              (the old database is kept as evaluations.jsonl.old) or write to \
+                              another --out"
+                        .into(),
+                })),
+                _ => Ok(e),
+            };
         }
         let start = Instant::now();
         let mut file = self.scene.file.clone();
@@ -112,6 +143,7 @@ impl StageContext<'_> {
             params,
             seeds: seeds.to_vec(),
             fidelity: self.fidelity.clone(),
+            data: Some(data),
             ..Default::default()
         };
         if let Err(why) = crate::io::scene::material_params(&file.material) {
