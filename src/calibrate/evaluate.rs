@@ -88,9 +88,11 @@ impl StageContext<'_> {
         seeds: &[u64],
         purpose: Purpose,
     ) -> Result<Vec<Evaluation>> {
+        // Once per batch: the data do not change from point to point.
+        let data = self.data.fingerprint();
         points
             .par_iter()
-            .map(|u| self.evaluate_one(u, seeds, purpose))
+            .map(|u| self.evaluate_one(u, seeds, purpose, &data))
             .collect()
     }
 
@@ -102,7 +104,13 @@ impl StageContext<'_> {
         crate::io::scene::material_params(&file.material).map(|_| ())
     }
 
-    fn evaluate_one(&self, u: &[f64], seeds: &[u64], purpose: Purpose) -> Result<Evaluation> {
+    fn evaluate_one(
+        &self,
+        u: &[f64],
+        seeds: &[u64],
+        purpose: Purpose,
+        data: &str,
+    ) -> Result<Evaluation> {
         let revision = crate::solver::model_revision_tag();
         let context = match &self.data {
             StageData::Monotonic(_) => revision,
@@ -114,12 +122,11 @@ impl StageContext<'_> {
             ),
         };
         let k = key(self.stage, u, seeds, &self.fidelity, &context);
-        let data = self.data.fingerprint();
         if let Some(e) = self.db.get(&k) {
             // Records written before fingerprints existed (`data` empty) are taken as made
             // against these data.
             return match &e.data {
-                Some(d) if *d != data => Err(Error::Input(InputError {
+                Some(d) if d != data => Err(Error::Input(InputError {
                     file: self.db.path().display().to_string(),
                     line: None,
                     field: format!("stage {} point {}", self.stage, e.key),
@@ -143,7 +150,7 @@ impl StageContext<'_> {
             params,
             seeds: seeds.to_vec(),
             fidelity: self.fidelity.clone(),
-            data: Some(data),
+            data: Some(data.to_string()),
             ..Default::default()
         };
         if let Err(why) = crate::io::scene::material_params(&file.material) {

@@ -44,7 +44,7 @@ use database::{Database, Evaluation, Purpose, key};
 use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
-use pivot::{ParisPivot, RidgePoint, paris_pivot};
+use pivot::{ParisPivot, RidgePoint, paris_indices, paris_pivot};
 use posterior::{Marginal, Posterior, is_identifiable, noise_scale};
 use stage::{SearchOutcome, SearchPlan, SurrogateKind, search};
 
@@ -455,12 +455,8 @@ fn pivot(
     evaluations: &[Evaluation],
     at: &[f64],
 ) -> Option<ParisPivot> {
-    let find = |name: &str| params.iter().position(|p| p.name == name);
-    let (ic, im) = (find("paris_c")?, find("paris_m")?);
+    let (ic, im) = paris_indices(params)?;
     let (pc, pm) = (&params[ic], &params[im]);
-    if pc.lower <= 0.0 {
-        return None;
-    }
     let points: Vec<RidgePoint> = evaluations
         .iter()
         .filter_map(|e| {

@@ -8,7 +8,7 @@ use super::CalibrationRun;
 use super::campaign::Campaign;
 use super::database::Evaluation;
 use super::params::{self, Parameter};
-use super::pivot::ParisPivot;
+use super::pivot::{ParisPivot, paris_indices};
 use super::stage::SearchOutcome;
 use crate::error::{Error, Result};
 use crate::io::output::write_file_atomic;
@@ -338,8 +338,7 @@ fn ridge_figure(
     params: &[Parameter],
     v: &ParisPivot,
 ) -> Result<PathBuf> {
-    let find = |name: &str| params.iter().position(|p| p.name == name);
-    let (Some(ic), Some(im)) = (find("paris_c"), find("paris_m")) else {
+    let Some((ic, im)) = paris_indices(params) else {
         return Err(Error::Other(
             "ridge figure without paris_c and paris_m".into(),
         ));

@@ -23,6 +23,7 @@
 
 use serde::Serialize;
 
+use super::params::Parameter;
 use super::posterior::Posterior;
 
 /// The Paris rate at the ridge's pivot ΔK*.
@@ -46,6 +47,14 @@ pub struct ParisPivot {
     pub true_value: Option<f64>,
     /// Relative error against `true_value`.
     pub relative_error: Option<f64>,
+}
+
+/// Positions of `paris_c` and `paris_m` among a stage's free parameters, if both are free
+/// and C's bounds stay above 0 (so ln C exists).
+pub fn paris_indices(params: &[Parameter]) -> Option<(usize, usize)> {
+    let find = |name: &str| params.iter().position(|p| p.name == name);
+    let (ic, im) = (find("paris_c")?, find("paris_m")?);
+    (params[ic].lower > 0.0).then_some((ic, im))
 }
 
 /// One DEM-evaluated point: (ln C, m, misfit).
