@@ -88,38 +88,17 @@ fn quick_beam_has_three_stages_and_cracks_start_at_the_bottom_between_the_loadin
     }
 }
 
+/// Bit-identity across thread counts is tested in `tests/determinism.rs`, on a specimen that
+/// splits the step into several tasks; here only that the seed matters.
 #[test]
-fn same_seed_gives_bit_identical_results_with_one_and_two_threads() {
+fn a_different_seed_gives_a_different_specimen() {
     let a = run("tests/data/tiny_monotonic.toml", 1);
-    let b = run("tests/data/tiny_monotonic.toml", 2);
-    let (sa, sb) = (&a.summary, &b.summary);
-    assert_eq!(
-        sa.flexural_strength_mpa.to_bits(),
-        sb.flexural_strength_mpa.to_bits()
-    );
-    assert_eq!(
-        sa.flexural_modulus_mpa.to_bits(),
-        sb.flexural_modulus_mpa.to_bits()
-    );
-    assert_eq!(sa.strain_at_peak.to_bits(), sb.strain_at_peak.to_bits());
-    assert_eq!(
-        sa.kinetic_to_strain_energy_at_peak.to_bits(),
-        sb.kinetic_to_strain_energy_at_peak.to_bits()
-    );
-    assert_eq!(
-        (sa.particles, sa.bonds, sa.broken_bonds, sa.steps),
-        (sb.particles, sb.bonds, sb.broken_bonds, sb.steps)
-    );
-    assert_eq!(sa.time_step_s.to_bits(), sb.time_step_s.to_bits());
-    assert_eq!(a.result.curve.len(), b.result.curve.len());
-    for (p, q) in a.result.curve.iter().zip(&b.result.curve) {
-        assert_eq!(p.load.to_bits(), q.load.to_bits());
-        assert_eq!(p.deflection.to_bits(), q.deflection.to_bits());
-    }
-    // A different seed gives a different specimen.
     let scene = Scene::load(Path::new("tests/data/tiny_monotonic.toml"))
         .unwrap()
         .with_seed(4);
     let c = run_monotonic_scene(&scene, &mut |_| {}).unwrap();
-    assert_ne!(c.summary.flexural_strength_mpa, sa.flexural_strength_mpa);
+    assert_ne!(
+        c.summary.flexural_strength_mpa,
+        a.summary.flexural_strength_mpa
+    );
 }

@@ -86,6 +86,8 @@ pub struct CyclicRun {
     picture: Option<BeamPicture>,
     /// The beam at the end of the test, if the scene asked for VTK output.
     pub snapshot: Option<crate::io::vtk::Snapshot>,
+    /// The parallel decomposition of the solver's step at the end of the test.
+    pub parallel_tasks: crate::solver::ParallelTasks,
 }
 
 /// Runs a cyclic scene on the current rayon pool.
@@ -181,6 +183,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         wall_s: start.elapsed().as_secs_f64(),
     };
     Ok(CyclicRun {
+        parallel_tasks: solver.parallel_tasks(),
         summary,
         result,
         rig,

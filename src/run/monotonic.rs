@@ -22,6 +22,8 @@ pub struct MonotonicRun {
     pub cracks: Option<Vec<Crack>>,
     /// Rig geometry.
     pub rig: lab::Rig,
+    /// The parallel decomposition of the solver's step at the end of the test.
+    pub parallel_tasks: crate::solver::ParallelTasks,
     picture: Option<BeamPicture>,
 }
 
@@ -75,15 +77,10 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         stop_reason: result.stop_reason,
         threads: rayon::current_num_threads(),
         wall_s: start.elapsed().as_secs_f64(),
-        energy_balance: solver.energy.map(|e| {
-            e.balance(
-                solver.particles.kinetic_energy(),
-                solver.strain_energy(),
-                solver.roller_energy(),
-            )
-        }),
+        energy_balance: solver.energy_balance(),
     };
     Ok(MonotonicRun {
+        parallel_tasks: solver.parallel_tasks(),
         summary,
         result,
         cracks: crack_list,

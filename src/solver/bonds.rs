@@ -56,6 +56,36 @@ impl Bond {
         self.status == BondStatus::Intact
     }
 
+    /// Elastic energy stored in the bond at the normal displacement `u_n` = L − L0 (m) (J), as
+    /// [normal and shear springs, bending spring]: the cohesive law's ψ over the bond area and
+    /// the bending spring ½ (1 − D) k_b θ² while intact; the frictional contact's
+    /// ½ A (kn e_n² + ks e_s²) in closure once broken (an open broken bond stores nothing).
+    /// `ks_ratio` is kn/ks and `thickness` the model thickness t_z (m), for the bending
+    /// stiffness.
+    #[inline]
+    pub fn stored_energy(&self, ks_ratio: f64, u_n: f64, thickness: f64) -> [f64; 2] {
+        let st = &self.state;
+        let e_n = u_n - st.plastic_normal;
+        let e_s = self.shear - st.plastic_shear;
+        let ks = self.kn / ks_ratio;
+        let (kn_eff, ks_eff) = if self.is_intact() {
+            let s = 1.0 - st.damage;
+            (if e_n > 0.0 { s * self.kn } else { self.kn }, s * ks)
+        } else if e_n > 0.0 {
+            (0.0, 0.0)
+        } else {
+            (self.kn, ks)
+        };
+        let springs = 0.5 * self.area * (kn_eff * e_n * e_n + ks_eff * e_s * e_s);
+        let bending = if self.bending > 0.0 && self.is_intact() {
+            let kb = (1.0 - st.damage) * self.kn * super::bond_inertia(self.area, thickness);
+            0.5 * kb * self.rotation * self.rotation
+        } else {
+            0.0
+        };
+        [springs, bending]
+    }
+
     /// Turns the bond into a frictional contact at `step`. The closure reference is the
     /// plastic opening reached, and the frictional slip is set so the shear stress is
     /// continuous at the break (a change from contact_model.md §3.8, which restarts the shear

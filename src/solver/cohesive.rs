@@ -79,11 +79,37 @@ pub fn update_bond(p: &CohesiveParams, kn: f64, u_n: f64, u_s: f64, st: &mut Bon
 }
 
 /// Elastic energy per unit area stored at elastic displacements (e_n, e_s) and damage D
-/// (closure is undamaged, like the stress law).
-#[cfg(test)]
-fn stored_energy(kn: f64, ks: f64, e_n: f64, e_s: f64, damage: f64) -> f64 {
+/// (closure is undamaged, like the stress law): ψ = ½ kn (1 − D H(e_n)) e_n² + ½ (1 − D) ks
+/// e_s², of which [`elastic_stress`] is the derivative.
+#[inline]
+pub fn stored_energy(kn: f64, ks: f64, e_n: f64, e_s: f64, damage: f64) -> f64 {
     let dn = if e_n > 0.0 { 1.0 - damage } else { 1.0 };
     0.5 * kn * dn * e_n * e_n + 0.5 * (1.0 - damage) * ks * e_s * e_s
+}
+
+/// Energy per unit area dissipated by the update of a bond from `before` to `after` at the
+/// total displacements `u_n`, `u_s` (m): the plastic work σ·Δu^p and the damage dissipation
+/// Y·ΔD, with the stresses σ = ∂ψ/∂e and the energy release rate Y = −∂ψ/∂D = ½ kn ⟨e_n⟩² +
+/// ½ ks e_s² of the stored energy [`stored_energy`] at the elastic displacements after the
+/// return (backward Euler, as the return mapping). Returns (plastic, damage) (J/m²). Both
+/// come from the state alone, not from the stress the law returned, so the energy balance
+/// checks that stress against them.
+pub fn update_dissipation(
+    kn: f64,
+    ks: f64,
+    u_n: f64,
+    u_s: f64,
+    before: &BondState,
+    after: &BondState,
+) -> (f64, f64) {
+    let e_n = u_n - after.plastic_normal;
+    let e_s = u_s - after.plastic_shear;
+    let (sigma, tau) = elastic_stress(kn, ks, e_n, e_s, after.damage);
+    let plastic = sigma * (after.plastic_normal - before.plastic_normal)
+        + tau * (after.plastic_shear - before.plastic_shear);
+    let open = e_n.max(0.0);
+    let release = 0.5 * kn * open * open + 0.5 * ks * e_s * e_s;
+    (plastic, release * (after.damage - before.damage))
 }
 
 #[cold]

@@ -10,8 +10,15 @@ use rayon::prelude::*;
 
 use super::particles::Particles;
 
-/// Discs per rayon task; each task is a plain loop over contiguous slices.
-const CHUNK: usize = 2048;
+/// Discs per rayon task; each task is a plain loop over contiguous slices. The chunking does
+/// not change any disc's update, so its size is free to choose (only the order in which the
+/// energy sums of the chunks are added depends on it).
+const CHUNK: usize = 1024;
+
+/// Chunks (parallel tasks) of the integration of `n` discs.
+pub(super) fn chunks(n: usize) -> usize {
+    n.div_ceil(CHUNK)
+}
 
 /// The arrays of one chunk of discs, all of one length.
 struct Chunk<'a> {
@@ -176,7 +183,7 @@ pub(super) fn integrate<const TRACK: bool>(
     // The damping magnitude does not depend on the sign of α.
     let alpha = alpha.abs();
     // One slot per chunk, kept by the solver: no allocation inside the step.
-    chunk_sums.resize(x.len().div_ceil(CHUNK), [0.0; 2]);
+    chunk_sums.resize(chunks(x.len()), [0.0; 2]);
     x.par_chunks_mut(CHUNK)
         .zip(y.par_chunks_mut(CHUNK))
         .zip(vx.par_chunks_mut(CHUNK))

@@ -63,6 +63,15 @@ pub struct Numerics {
     pub bond_bending: bool,
 }
 
+/// Independent tasks of the two parallel passes of a step (see [`Solver::parallel_tasks`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParallelTasks {
+    /// Slabs of the less numerous colour: tasks of each half of the pair pass.
+    pub pair_tasks: usize,
+    /// Disc chunks of the integration pass.
+    pub integration_tasks: usize,
+}
+
 /// A bonded disc assembly ready to step, generic over the bond law.
 #[derive(Debug)]
 pub struct Solver<L: BondLaw> {
@@ -160,6 +169,18 @@ impl<L: BondLaw> Solver<L> {
         }
     }
 
+    /// The independent tasks each parallel pass of a step hands to rayon with the current
+    /// decomposition: the slabs of the smaller colour of the pair pass, and the disc chunks of
+    /// the integration. Both depend on the disc count and the pair lists only, never on the
+    /// thread count (that is what keeps results bit-identical); a pass with one task runs
+    /// serially whatever the pool size.
+    pub fn parallel_tasks(&self) -> ParallelTasks {
+        ParallelTasks {
+            pair_tasks: self.slabs.len() / 2,
+            integration_tasks: integrate::chunks(self.particles.len()),
+        }
+    }
+
     /// Number of bonds whose damage has reached [`bonds::CRACK_DAMAGE`] (cracked or broken).
     pub fn cracked_bonds(&self) -> usize {
         self.bonds
@@ -214,7 +235,7 @@ impl<L: BondLaw> Solver<L> {
         self.bonds.iter().filter(|b| !b.is_intact()).count()
     }
 
-    /// Elastic energy stored in bonds and contacts (J), ½ A (σ e_n + τ e_s) per pair.
+    /// Elastic energy stored in the bonds (J) (see [`Bond::stored_energy`]).
     pub fn strain_energy(&self) -> f64 {
         let prm = self.law.params();
         let p = &self.particles;
@@ -222,26 +243,49 @@ impl<L: BondLaw> Solver<L> {
         for b in &self.bonds {
             let (i, j) = (b.i as usize, b.j as usize);
             let l = ((p.x[j] - p.x[i]).powi(2) + (p.y[j] - p.y[i]).powi(2)).sqrt();
-            let e_n = l - b.rest_length - b.state.plastic_normal;
-            let e_s = b.shear - b.state.plastic_shear;
-            let ks = b.kn / prm.stiffness_ratio;
-            let (kn_eff, ks_eff) = if b.is_intact() {
-                let s = 1.0 - b.state.damage;
-                (if e_n > 0.0 { s * b.kn } else { b.kn }, s * ks)
-            } else {
-                (
-                    if e_n > 0.0 { 0.0 } else { b.kn },
-                    if e_n > 0.0 { 0.0 } else { ks },
-                )
-            };
-            e += 0.5 * b.area * (kn_eff * e_n * e_n + ks_eff * e_s * e_s);
-            if self.numerics.bond_bending && b.is_intact() {
-                let kb =
-                    (1.0 - b.state.damage) * b.kn * bond_inertia(b.area, self.numerics.thickness);
-                e += 0.5 * kb * b.rotation * b.rotation;
+            let [springs, bending] = b.stored_energy(
+                prm.stiffness_ratio,
+                l - b.rest_length,
+                self.numerics.thickness,
+            );
+            e += springs;
+            e += bending;
+        }
+        e
+    }
+
+    /// Elastic energy stored in the frictional contacts of unbonded pairs (J), ½ A (kn e_n² +
+    /// ks e_s²) for each pair in closure.
+    pub fn contact_energy(&self) -> f64 {
+        let prm = self.law.params();
+        let p = &self.particles;
+        let c = &self.contacts;
+        let mut e = 0.0;
+        for (k, &(i, j)) in c.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let l = ((p.x[j] - p.x[i]).powi(2) + (p.y[j] - p.y[i]).powi(2)).sqrt();
+            let e_n = l - ri - rj;
+            if e_n < 0.0 {
+                let kn = prm.normal_stiffness(ri, rj);
+                let e_s = c.shear[k] - c.slip[k];
+                e += 0.5
+                    * bond_area(ri, rj, self.numerics)
+                    * (kn * e_n * e_n + kn * prm.shear_to_normal * e_s * e_s);
             }
         }
         e
+    }
+
+    /// The energy balance now, if energy is tracked (see [`energy`]).
+    pub fn energy_balance(&self) -> Option<energy::EnergyBalance> {
+        self.energy.map(|e| {
+            e.balance(
+                self.particles.kinetic_energy(),
+                self.strain_energy() + self.contact_energy(),
+                self.roller_energy(),
+            )
+        })
     }
 }
 

@@ -1,7 +1,8 @@
 //! One leapfrog step: pair forces scattered slab by slab, rollers, integration.
 
 use super::bonds::{Bond, CRACK_DAMAGE, PairForce};
-use super::cohesive::update_friction;
+use super::cohesive::{update_dissipation, update_friction};
+use super::energy::Dissipation;
 use super::integrate::integrate;
 use super::kinematics::{PairKinematics, pair_force, pair_kinematics};
 use super::law::BondLaw;
@@ -15,6 +16,15 @@ const BLOCK: usize = 16;
 impl<L: BondLaw> Solver<L> {
     /// Advances the assembly by one time step.
     pub fn step(&mut self) {
+        if self.energy.is_some() {
+            self.step_with::<true>();
+        } else {
+            self.step_with::<false>();
+        }
+    }
+
+    /// The step; with `TRACK`, the pair passes also return what they dissipated.
+    fn step_with<const TRACK: bool>(&mut self) {
         let dt = self.numerics.dt;
         let step = self.step_count.min(u32::MAX as u64 - 1) as u32;
         if self.step_count.is_multiple_of(10) && self.contacts.needs_rebuild(&self.particles) {
@@ -35,6 +45,7 @@ impl<L: BondLaw> Solver<L> {
         let sl = &self.slabs;
         let ns = sl.len();
         let c = &mut self.contacts;
+        let mut dissipated = Dissipation::default();
         for parity in 0..2 {
             if parity >= ns {
                 break;
@@ -48,18 +59,19 @@ impl<L: BondLaw> Solver<L> {
                 parity,
             };
             // The first slab of this parity is slab `parity`.
-            pass.run(
-                0,
-                (ns - parity).div_ceil(2),
-                Pieces {
-                    bonds: &mut self.bonds[sl.bonds[parity]..],
-                    extras: &mut self.extras[sl.bonds[parity]..],
-                    cpairs: &c.pairs[sl.contacts[parity]..],
-                    cshear: &mut c.shear[sl.contacts[parity]..],
-                    cslip: &mut c.slip[sl.contacts[parity]..],
-                    force: &mut self.force[sl.start[parity]..],
-                },
-            );
+            dissipated = dissipated
+                + pass.run::<TRACK>(
+                    0,
+                    (ns - parity).div_ceil(2),
+                    Pieces {
+                        bonds: &mut self.bonds[sl.bonds[parity]..],
+                        extras: &mut self.extras[sl.bonds[parity]..],
+                        cpairs: &c.pairs[sl.contacts[parity]..],
+                        cshear: &mut c.shear[sl.contacts[parity]..],
+                        cslip: &mut c.slip[sl.contacts[parity]..],
+                        force: &mut self.force[sl.start[parity]..],
+                    },
+                );
         }
 
         // 3. Rollers (serial; a handful of discs each) into the external-force array.
@@ -78,14 +90,11 @@ impl<L: BondLaw> Solver<L> {
             self.numerics.damping,
             &mut self.chunk_sums,
         );
-        let sums = if self.energy.is_some() {
-            integrate::<true>(p, f, ey, dt, alpha, cs)
-        } else {
-            integrate::<false>(p, f, ey, dt, alpha, cs)
-        };
+        let sums = integrate::<TRACK>(p, f, ey, dt, alpha, cs);
         if let Some(e) = &mut self.energy {
             e.pair_work += sums[0];
             e.damping += sums[1];
+            e.dissipation = e.dissipation + dissipated;
             e.roller_work += self
                 .rollers
                 .iter()
@@ -160,22 +169,33 @@ impl<'a, E> Pieces<'a, E> {
 }
 
 impl<L: BondLaw> SlabPass<'_, L> {
-    /// Processes units `u0..u1`; `pc` starts at the first slab of unit `u0`.
-    fn run(&self, u0: usize, u1: usize, pc: Pieces<'_, L::Extra>) {
+    /// Processes units `u0..u1`; `pc` starts at the first slab of unit `u0`. With `TRACK`,
+    /// returns the energy the pairs dissipated, summed over the recursion tree (which depends
+    /// on the slab count only, so the sum is the same for any thread count).
+    fn run<const TRACK: bool>(
+        &self,
+        u0: usize,
+        u1: usize,
+        pc: Pieces<'_, L::Extra>,
+    ) -> Dissipation {
         let slab = |u: usize| self.parity + 2 * u;
         match u1 - u0 {
-            0 => {}
-            1 => self.slab(slab(u0), pc),
+            0 => Dissipation::default(),
+            1 => self.slab::<TRACK>(slab(u0), pc),
             _ => {
                 let um = (u0 + u1) / 2;
                 let (left, right) = pc.split(self.sl, slab(u0), slab(um));
-                rayon::join(|| self.run(u0, um, left), || self.run(um, u1, right));
+                let (a, b) = rayon::join(
+                    || self.run::<TRACK>(u0, um, left),
+                    || self.run::<TRACK>(um, u1, right),
+                );
+                a + b
             }
         }
     }
 
     /// The pairs of slab `s`, scattered into its force window.
-    fn slab(&self, s: usize, pc: Pieces<'_, L::Extra>) {
+    fn slab<const TRACK: bool>(&self, s: usize, pc: Pieces<'_, L::Extra>) -> Dissipation {
         let (sl, ctx, step, dt) = (self.sl, self.ctx, self.ctx.step, self.ctx.dt);
         let nb = sl.bonds[s + 1] - sl.bonds[s];
         let nc = sl.contacts[s + 1] - sl.contacts[s];
@@ -193,6 +213,7 @@ impl<L: BondLaw> SlabPass<'_, L> {
         // Blocks: first the kinematics of BLOCK bonds (independent square roots and divisions
         // the core can overlap), then their laws and the scatter in list order.
         let mut kin = [PairKinematics::default(); BLOCK];
+        let mut diss = Dissipation::default();
         for (bb, eb) in b.chunks_mut(BLOCK).zip(e.chunks_mut(BLOCK)) {
             // Index loops over slices cut to one length: no bounds checks, and less loop
             // overhead than a three-way zip.
@@ -206,7 +227,15 @@ impl<L: BondLaw> SlabPass<'_, L> {
             }
             for k in 0..n {
                 let bond = &mut bb[k];
-                let f = bond_force(ctx.law, bond, &mut eb[k], &kin[k], step, ctx.bending);
+                let f = bond_force::<L, TRACK>(
+                    ctx.law,
+                    bond,
+                    &mut eb[k],
+                    &kin[k],
+                    step,
+                    ctx.bending,
+                    &mut diss,
+                );
                 // SAFETY: the pair was checked against the window in the kinematics loop.
                 unsafe { acc.add(bond.i as usize, bond.j as usize, &f) };
             }
@@ -216,10 +245,11 @@ impl<L: BondLaw> SlabPass<'_, L> {
             acc.check(i, j);
             // SAFETY: i and j lie in the window (checked above), inside the disc arrays.
             unsafe {
-                let f = contact_force(ctx, i, j, &mut csh[k], &mut csl[k]);
+                let f = contact_force::<L, TRACK>(ctx, i, j, &mut csh[k], &mut csl[k], &mut diss);
                 acc.add(i, j, &f);
             }
         }
+        diss
     }
 }
 
@@ -263,12 +293,13 @@ impl Window<'_> {
 #[inline(always)]
 /// # Safety
 /// `i` and `j` must be disc indices of `c.p`.
-unsafe fn contact_force<L: BondLaw>(
+unsafe fn contact_force<L: BondLaw, const TRACK: bool>(
     c: &PairContext<L>,
     i: usize,
     j: usize,
     shear: &mut f64,
     slip: &mut f64,
+    diss: &mut Dissipation,
 ) -> PairForce {
     let p = c.p;
     let prm = c.law.params();
@@ -282,6 +313,7 @@ unsafe fn contact_force<L: BondLaw>(
         return PairForce::default();
     }
     let kn = prm.normal_stiffness(ri, rj);
+    let slip_before = *slip;
     let (sg, t) = update_friction(
         kn,
         kn * prm.shear_to_normal,
@@ -290,27 +322,40 @@ unsafe fn contact_force<L: BondLaw>(
         *shear,
         slip,
     );
-    pair_force(&kin, bond_area(ri, rj, c.numerics), sg, t)
+    let area = bond_area(ri, rj, c.numerics);
+    if TRACK {
+        diss.friction += area * t * (*slip - slip_before);
+    }
+    pair_force(&kin, area, sg, t)
 }
 
 #[inline(always)]
-fn bond_force<L: BondLaw>(
+fn bond_force<L: BondLaw, const TRACK: bool>(
     law: &L,
     b: &mut Bond,
     extra: &mut L::Extra,
     k: &PairKinematics,
     step: u32,
     bending: bool,
+    diss: &mut Dissipation,
 ) -> PairForce {
     b.shear += k.du_s;
     let u_n = k.length - b.rest_length;
     if !b.is_intact() {
-        return broken_bond_force(law.params(), b, k, u_n);
+        return broken_bond_force::<TRACK>(law.params(), b, k, u_n, diss);
     }
+    let before = b.state;
     let s = law.update(b.kn, u_n, b.shear, &mut b.state, extra);
     // Only a plastic step can break the bond; a bond that broke in this step carries no
     // moment any more.
-    let still_intact = !s.plastic || record_damage(law.params(), b, step);
+    let still_intact = if s.plastic {
+        if TRACK {
+            plastic_dissipation(law.params(), b, &before, u_n, diss);
+        }
+        record_damage(law.params(), b, step, TRACK.then_some((u_n, diss)))
+    } else {
+        true
+    };
     let mut f = pair_force(k, b.area, s.sigma, s.tau);
     if bending && still_intact {
         b.rotation += k.dtheta;
@@ -321,28 +366,70 @@ fn bond_force<L: BondLaw>(
     f
 }
 
-/// Crack and break bookkeeping after a plastic step of an intact bond; true if the bond is
-/// still intact.
+/// Plastic work and damage dissipation of a plastic update of an intact bond (energy
+/// tracking only), including the bending spring's share of the damage: ½ k_b θ² ΔD.
 #[cold]
 #[inline(never)]
-fn record_damage(prm: &super::material::CohesiveParams, b: &mut Bond, step: u32) -> bool {
+fn plastic_dissipation(
+    prm: &super::material::CohesiveParams,
+    b: &Bond,
+    before: &super::cohesive::BondState,
+    u_n: f64,
+    diss: &mut Dissipation,
+) {
+    let (plastic, damage) = update_dissipation(
+        b.kn,
+        b.kn * prm.shear_to_normal,
+        u_n,
+        b.shear,
+        before,
+        &b.state,
+    );
+    diss.plastic += b.area * plastic;
+    diss.damage += b.area * damage
+        + 0.5 * b.bending * b.rotation * b.rotation * (b.state.damage - before.damage);
+}
+
+/// Crack and break bookkeeping after a plastic step of an intact bond; true if the bond is
+/// still intact. With `track` (the bond's normal displacement and the dissipation sums), the
+/// elastic energy a breaking bond loses (intact stored energy less that of the frictional
+/// contact it becomes) counts as damage dissipation.
+#[cold]
+#[inline(never)]
+fn record_damage(
+    prm: &super::material::CohesiveParams,
+    b: &mut Bond,
+    step: u32,
+    track: Option<(f64, &mut Dissipation)>,
+) -> bool {
     if b.cracked_step == u32::MAX && b.state.damage >= CRACK_DAMAGE {
         b.cracked_step = step;
     }
     if b.state.damage >= prm.break_damage {
+        // The thickness only enters the bending term, which reads `b.bending` instead.
+        let stored = |b: &Bond, u_n: f64| {
+            let [springs, _] = b.stored_energy(prm.stiffness_ratio, u_n, 1.0);
+            springs + 0.5 * (1.0 - b.state.damage) * b.bending * b.rotation * b.rotation
+        };
+        let intact = track.as_ref().map(|&(u_n, _)| stored(b, u_n));
         b.break_now(step);
+        if let (Some(before), Some((u_n, diss))) = (intact, track) {
+            diss.damage += before - stored(b, u_n);
+        }
     }
     b.is_intact()
 }
 
 /// Force of a broken bond: a frictional contact closing onto its plastic opening.
 #[inline(always)]
-fn broken_bond_force(
+fn broken_bond_force<const TRACK: bool>(
     prm: &super::material::CohesiveParams,
     b: &mut Bond,
     k: &PairKinematics,
     u_n: f64,
+    diss: &mut Dissipation,
 ) -> PairForce {
+    let slip_before = b.state.plastic_shear;
     let (sigma, tau) = update_friction(
         b.kn,
         b.kn * prm.shear_to_normal,
@@ -351,5 +438,8 @@ fn broken_bond_force(
         b.shear,
         &mut b.state.plastic_shear,
     );
+    if TRACK {
+        diss.friction += b.area * tau * (b.state.plastic_shear - slip_before);
+    }
     pair_force(k, b.area, sigma, tau)
 }
