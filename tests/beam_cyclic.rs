@@ -209,13 +209,10 @@ fn an_unstable_time_step_in_a_cyclic_test_is_a_classified_error_not_nan() {
         .unwrap();
     let r = pool.install(|| run_cyclic_scene(&s, &mut |_| {}));
     match r {
-        Err(cemdem::error::Error::Simulation { kind, .. }) => assert!(
-            matches!(
-                kind,
-                SimFailure::UnstableTimeStep | SimFailure::EnergyBlowUp
-            ),
-            "{kind}"
-        ),
+        Err(cemdem::error::Error::Simulation { kind, message }) => {
+            eprintln!("{kind}: {message}");
+            assert_eq!(kind, SimFailure::EnergyBlowUp, "{message}")
+        }
         Err(e) => panic!("unexpected error {e}"),
         Ok(r) => panic!("finished: {:?}", r.result.cycles),
     }

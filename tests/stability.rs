@@ -1,6 +1,7 @@
 //! Numerical stability suite: stiff, soft, brittle, ductile, badly graded and extreme-load
-//! cases must finish with finite outputs or stop with a classified simulation error — never a
-//! NaN in an output and never a panic.
+//! cases. Each states its outcome — finite outputs, or one specific classified simulation
+//! error — and must give exactly that: never a NaN in an output, never a panic, and never a
+//! silent change from one outcome to another (`reports/stability.md` gives the reasons).
 
 use std::path::Path;
 
@@ -22,34 +23,45 @@ fn one_thread<T: Send>(f: impl FnOnce() -> T + Send) -> T {
         .install(f)
 }
 
-/// The outcome of one case, for the report line.
-fn outcome<T>(name: &str, r: Result<T, Error>, finite: impl Fn(&T) -> Vec<(&'static str, f64)>) {
-    match r {
+/// What a case must give: finite outputs, or a stop with one classified failure. A case
+/// whose outcome changes must change its expectation here, with the reason in
+/// `reports/stability.md`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Expect {
+    Finite,
+    Fails(SimFailure),
+}
+use Expect::{Fails, Finite};
+
+/// Asserts that the case gave exactly its expected outcome (and, if finite, that every
+/// listed output is finite).
+fn outcome<T>(
+    name: &str,
+    expect: Expect,
+    r: Result<T, Error>,
+    finite: impl Fn(&T) -> Vec<(&'static str, f64)>,
+) {
+    let got = match r {
         Ok(v) => {
             for (field, x) in finite(&v) {
                 assert!(x.is_finite(), "{name}: {field} = {x}");
             }
             eprintln!("{name}: finished, finite outputs");
+            Finite
         }
         Err(Error::Simulation { kind, message }) => {
             eprintln!("{name}: stopped with {kind}: {message}");
-            assert!(matches!(
-                kind,
-                SimFailure::UnstableTimeStep
-                    | SimFailure::EnergyBlowUp
-                    | SimFailure::NoContactNetwork
-                    | SimFailure::PackingFailed
-                    | SimFailure::NotQuasiStatic
-            ));
+            Fails(kind)
         }
         Err(e) => panic!("{name}: unclassified error {e}"),
-    }
+    };
+    assert_eq!(got, expect, "{name}: outcome changed");
 }
 
-fn monotonic(name: &str, edit: impl FnOnce(&mut Scene)) {
+fn monotonic(name: &str, expect: Expect, edit: impl FnOnce(&mut Scene)) {
     let s = scene("tests/data/tiny_monotonic.toml", edit);
     let r = one_thread(|| run_monotonic_scene(&s, &mut |_| {}));
-    outcome(name, r, |r| {
+    outcome(name, expect, r, |r| {
         let s = &r.summary;
         vec![
             ("flexural_strength_mpa", s.flexural_strength_mpa),
@@ -65,7 +77,7 @@ fn monotonic(name: &str, edit: impl FnOnce(&mut Scene)) {
     });
 }
 
-fn cyclic(name: &str, edit: impl FnOnce(&mut Scene)) {
+fn cyclic(name: &str, expect: Expect, edit: impl FnOnce(&mut Scene)) {
     let s = scene("tests/data/tiny_cyclic.toml", |s| {
         if let TestSection::Cyclic(t) = &mut s.file.test {
             // Given P_ult (about the tiny beam's measured peak) keeps each case short.
@@ -75,7 +87,7 @@ fn cyclic(name: &str, edit: impl FnOnce(&mut Scene)) {
         edit(s)
     });
     let r = one_thread(|| run_cyclic_scene(&s, &mut |_| {}));
-    outcome(name, r, |r| {
+    outcome(name, expect, r, |r| {
         let mut v = vec![
             ("cycles_to_failure", r.summary.cycles_to_failure),
             ("initial_modulus_mpa", r.summary.initial_modulus_mpa),
@@ -97,27 +109,29 @@ fn cyclic_test(s: &mut Scene) -> &mut cemdem::io::scene::CyclicSection {
 
 #[test]
 fn stiff_and_soft_contacts() {
-    monotonic("E0 × 1e3", |s| s.file.material.contact_modulus_gpa *= 1e3);
-    monotonic("E0 × 1e-3", |s| {
+    monotonic("E0 × 1e3", Finite, |s| {
+        s.file.material.contact_modulus_gpa *= 1e3
+    });
+    monotonic("E0 × 1e-3", Fails(SimFailure::NotQuasiStatic), |s| {
         s.file.material.contact_modulus_gpa *= 1e-3
     });
 }
 
 #[test]
 fn weak_strong_brittle_and_ductile_bonds() {
-    monotonic("σt0 and c0 × 1e-3", |s| {
+    monotonic("σt0 and c0 × 1e-3", Finite, |s| {
         s.file.material.tensile_strength_kpa *= 1e-3;
         s.file.material.cohesion_kpa *= 1e-3;
     });
-    monotonic("σt0 and c0 × 1e3", |s| {
+    monotonic("σt0 and c0 × 1e3", Finite, |s| {
         s.file.material.tensile_strength_kpa *= 1e3;
         s.file.material.cohesion_kpa *= 1e3;
     });
-    monotonic("u_c × 1e-3 (brittle)", |s| {
+    monotonic("u_c × 1e-3 (brittle)", Finite, |s| {
         s.file.material.softening_normal_mm *= 1e-3;
         s.file.material.softening_shear_mm *= 1e-3;
     });
-    monotonic("u_c × 1e3 (ductile)", |s| {
+    monotonic("u_c × 1e3 (ductile)", Finite, |s| {
         s.file.material.softening_normal_mm *= 1e3;
         s.file.material.softening_shear_mm *= 1e3;
     });
@@ -125,36 +139,44 @@ fn weak_strong_brittle_and_ductile_bonds() {
 
 #[test]
 fn extreme_packings_and_time_steps() {
-    monotonic("grading 1:50 (0.19–9.5 mm)", |s| {
+    monotonic("grading 1:50 (0.19–9.5 mm)", Finite, |s| {
         s.file.specimen.filler_diameter_mm = 0.19
     });
-    monotonic("porosity 0.13, near the packable limit", |s| {
-        s.file.specimen.porosity = 0.13
-    });
-    monotonic("time-step factor 1.5", |s| {
-        s.file.numerics.time_step_factor = 1.5
-    });
-    monotonic("time-step factor 4", |s| {
+    monotonic(
+        "porosity 0.13, near the packable limit",
+        Fails(SimFailure::PackingFailed),
+        |s| s.file.specimen.porosity = 0.13,
+    );
+    monotonic(
+        "time-step factor 1.5",
+        Fails(SimFailure::EnergyBlowUp),
+        |s| s.file.numerics.time_step_factor = 1.5,
+    );
+    monotonic("time-step factor 4", Fails(SimFailure::EnergyBlowUp), |s| {
         s.file.numerics.time_step_factor = 4.0
     });
 }
 
 #[test]
 fn paris_parameters_at_the_ends_of_their_range() {
-    cyclic("C = 1e-14", |s| {
+    cyclic("C = 1e-14", Finite, |s| {
         s.file.fatigue.as_mut().unwrap().paris_c = 1e-14
     });
-    cyclic("C = 1e-8", |s| {
+    cyclic("C = 1e-8", Finite, |s| {
         s.file.fatigue.as_mut().unwrap().paris_c = 1e-8
     });
-    cyclic("m = 0.5", |s| {
+    cyclic("m = 0.5", Finite, |s| {
         s.file.fatigue.as_mut().unwrap().paris_m = 0.5
     });
-    cyclic("m = 4", |s| s.file.fatigue.as_mut().unwrap().paris_m = 4.0);
+    cyclic("m = 4", Finite, |s| {
+        s.file.fatigue.as_mut().unwrap().paris_m = 4.0
+    });
 }
 
 #[test]
 fn stress_ratios_near_the_fatigue_criterion_and_near_one() {
-    cyclic("SR 0.84 = ω", |s| cyclic_test(s).stress_ratio = 0.84);
-    cyclic("SR 0.99", |s| cyclic_test(s).stress_ratio = 0.99);
+    cyclic("SR 0.84 = ω", Finite, |s| {
+        cyclic_test(s).stress_ratio = 0.84
+    });
+    cyclic("SR 0.99", Finite, |s| cyclic_test(s).stress_ratio = 0.99);
 }
