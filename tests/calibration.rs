@@ -210,7 +210,25 @@ fn calibration_recovers_twin_parameters_and_resumes_without_loss() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let before = std::fs::read_to_string(&db).unwrap().lines().count();
+    // The records complete at the kill (a torn last line does not parse and is not one).
+    let records = |path: &Path| -> Vec<(String, String)> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .filter_map(|l| {
+                let v: serde_json::Value = serde_json::from_str(l).ok()?;
+                Some((v["key"].as_str()?.to_string(), l.to_string()))
+            })
+            .collect()
+    };
+    let cut = records(&db);
+    let full = records(&out.join("evaluations.jsonl"));
+    assert!(
+        cut.len() >= 5 && cut.len() < full.len(),
+        "the kill did not cut the run short: {} of {} points",
+        cut.len(),
+        full.len()
+    );
     let o = cemdem(&[
         "calibrate",
         camp.to_str().unwrap(),
@@ -225,18 +243,25 @@ fn calibration_recovers_twin_parameters_and_resumes_without_loss() {
         p,
         "resumed run differs from the uninterrupted one"
     );
-    assert!(resumed["dem_evaluations_reused"].as_u64().unwrap() > 0);
-    let text = std::fs::read_to_string(&db).unwrap();
-    let mut keys: Vec<String> = text
-        .lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .map(|v| v["key"].as_str().unwrap().to_string())
-        .collect();
+    let after = records(&db);
+    // No finished point is lost or recomputed: every record of the cut run is still there,
+    // unchanged, and the resume added only the missing ones, each once.
+    for (key, line) in &cut {
+        assert!(
+            after.iter().any(|(k, l)| k == key && l == line),
+            "point {key} of the cut run was lost or rewritten"
+        );
+    }
+    let mut keys: Vec<&String> = after.iter().map(|(k, _)| k).collect();
     let n = keys.len();
     keys.sort();
     keys.dedup();
     assert_eq!(keys.len(), n, "a point was evaluated twice");
-    assert!(n >= before - 1);
+    assert_eq!(
+        n,
+        full.len(),
+        "the resumed run has other points than the full one"
+    );
 }
 
 #[test]
@@ -256,6 +281,19 @@ fn bad_campaigns_are_refused_naming_the_field() {
         "name = \"x\"\nseed = 1\n[monotonic]\nscene = \"{}\"\ncurves = [\"{}\"]\n",
         scene.display(),
         curve.display()
+    );
+    let cyclic_omega = format!(
+        "[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\nupper = 200.0\n\
+         [fatigue]\nscene = \"{}\"\nsn = \"{}\"\n\
+         [[fatigue.parameters]]\nname = \"omega\"\nlower = 0.5\nupper = 1.0\n",
+        std::fs::canonicalize("tests/data/tiny_cyclic.toml")
+            .unwrap()
+            .display(),
+        write(
+            "sn.csv",
+            "stress_ratio,cycles_to_failure,runout\n0.9,100,0\n"
+        )
+        .display()
     );
     let cases = [
         (
@@ -296,6 +334,16 @@ fn bad_campaigns_are_refused_naming_the_field() {
              [fatigue]\nscene = \"cyclic.toml\"\ninitial_points = 2\n\
              [[fatigue.parameters]]\nname = \"paris_m\"\nlower = 0.8\nupper = 2.0\n",
             "camp.toml:13: field `fatigue.initial_points`",
+        ),
+        (
+            "a bound the scene loader refuses: dilation angle 0",
+            "[[monotonic.parameters]]\nname = \"dilation_angle_deg\"\nlower = 0.0\nupper = 20.0\n",
+            "field `monotonic.parameters.dilation_angle_deg` = 0–20: the bound 0: material.dilation_angle_deg must be in (0, 90)",
+        ),
+        (
+            "a bound the scene loader refuses: ω = 1",
+            cyclic_omega.as_str(),
+            "field `fatigue.parameters.omega` = 0.5–1: the bound 1: fatigue.omega must be in (0, 1)",
         ),
     ];
     for (what, params, expect) in cases {

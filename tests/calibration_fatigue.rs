@@ -101,18 +101,58 @@ fn fatigue_stage_runs_end_to_end_with_its_noise_from_the_data_scatter() {
     assert!((measured - sigma).abs() < 1e-12, "{measured} vs {sigma}");
     let expected = f["expected_misfit"].as_f64().unwrap();
     assert!((expected - sigma * 2f64.sqrt()).abs() < 1e-12, "{expected}");
-    let misfit = f["misfit_calibration_packings"].as_f64().unwrap();
-    assert!(misfit.is_finite() && misfit >= 0.0, "{misfit}");
     let noise = f["noise_scale"].as_f64().unwrap();
+    let misfit = f["misfit_calibration_packings"].as_f64().unwrap();
     assert_eq!(noise, expected.max(misfit).max(0.05));
 
-    // One free Paris parameter: no C–m pivot; a finite precision.
+    // The reported misfits are the S–N misfit of the lives the run database recorded for the
+    // calibrated point (RMS of log10 N_model − log10 N_lab over the lab lives 12 and 30).
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(out.join("evaluations.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let record = |purpose: &str| {
+        records
+            .iter()
+            .rfind(|r| r["stage"] == "fatigue" && r["purpose"] == purpose)
+            .unwrap_or_else(|| panic!("no {purpose} record"))
+    };
+    let sn_misfit = |r: &serde_json::Value| {
+        let n = r["lives"][0]["cycles"].as_f64().unwrap();
+        (((n / 12.0).log10().powi(2) + (n / 30.0).log10().powi(2)) / 2.0).sqrt()
+    };
+    for (field, purpose) in [
+        ("misfit_calibration_packings", "optimum"),
+        ("misfit_fresh_packings", "confirm"),
+    ] {
+        let reported = f[field].as_f64().unwrap();
+        let recomputed = sn_misfit(record(purpose));
+        assert!(
+            (reported - recomputed).abs() < 1e-12,
+            "{field}: {reported} vs {recomputed}"
+        );
+    }
+
+    // One free Paris parameter: no C–m pivot. The calibrated value is the point the optimum
+    // record ran, and its precision is the posterior sd of ln C: the unit-cube sd times the
+    // log range of the bounds.
     assert!(f["paris_pivot"].is_null());
     let c = &f["parameters"][0];
     assert_eq!(c["name"], "paris_c");
     let value = c["value"].as_f64().unwrap();
-    assert!((5e-10..=5e-9).contains(&value), "{value}");
-    assert!(c["relative_sd"].as_f64().unwrap() > 0.0);
+    assert_eq!(record("optimum")["params"][0][1].as_f64(), Some(value));
+    let (sd_unit, rel_sd) = (
+        c["sd_unit"].as_f64().unwrap(),
+        c["relative_sd"].as_f64().unwrap(),
+    );
+    assert!(
+        (rel_sd - sd_unit * (5e-9f64 / 5e-10).ln()).abs() < 1e-9,
+        "{rel_sd} vs {sd_unit}"
+    );
+    let range = c["range95"].as_array().unwrap();
+    let mean = c["posterior_mean"].as_f64().unwrap();
+    assert!(range[0].as_f64().unwrap() < mean && mean < range[1].as_f64().unwrap());
 
     // The calibrated cyclic scene carries the fitted C and is one `cemdem run` accepts.
     let cyclic = out.join("calibrated_cyclic.toml");

@@ -103,13 +103,33 @@ fn resume_after_a_kill_recomputes_only_the_missing_members() {
         !cut.join("ensemble.csv").exists(),
         "the killed run wrote its table"
     );
-    // The members written before the kill are reused, not recomputed: their files keep their
-    // modification times.
-    let stamp = |p: &Path| std::fs::metadata(p).unwrap().modified().unwrap();
-    let first = members.join("0000.json");
-    let before = stamp(&first);
+    // Every member written before the kill is reused, not recomputed: its file keeps its
+    // bytes and its modification time.
+    let written = |dir: &Path| -> Vec<(PathBuf, Vec<u8>, std::time::SystemTime)> {
+        let mut v: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .map(|p| {
+                let t = std::fs::metadata(&p).unwrap().modified().unwrap();
+                (p.clone(), std::fs::read(&p).unwrap(), t)
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let before = written(&members);
+    assert_eq!(before.len(), finished);
     run_ok(&cut, samples, 1, &["--resume"]);
-    assert_eq!(stamp(&first), before, "member 0 was recomputed");
+    for (path, bytes, time) in &before {
+        let t = std::fs::metadata(path).unwrap().modified().unwrap();
+        assert!(
+            t == *time && std::fs::read(path).unwrap() == *bytes,
+            "{} was recomputed or lost",
+            path.display()
+        );
+    }
     assert_eq!(count(), samples);
     assert_eq!(table(&cut), table(&full));
     assert_eq!(summary(&cut), summary(&full));

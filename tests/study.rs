@@ -41,13 +41,31 @@ fn time_step_study_writes_errors_a_pareto_front_and_caches_its_reference() {
         .collect();
     assert_eq!(rows.len(), 3, "{csv}");
     assert_eq!(rows[0][0], "0.2");
+    let num = |r: &[&str], col: usize| -> f64 { r[col].parse().unwrap() };
+    // Errors against the reference: strength, modulus, strain at peak, curve. A stable step
+    // of 0.5–0.9 of the critical one changes the quasi-static response of this beam by
+    // 0.1–0.3 % (measured; the leapfrog error falls with the step), so 1 % bounds it with
+    // room, and the smaller step is the more accurate.
+    let worst = |r: &[&str]| [4, 6, 8, 11].iter().map(|&c| num(r, c)).fold(0.0, f64::max);
     for r in &rows[1..] {
         for col in [4, 6, 8, 11] {
-            let e: f64 = r[col].parse().unwrap();
-            assert!(e.is_finite() && (0.0..0.5).contains(&e), "{csv}");
+            let e = num(r, col);
+            assert!(e.is_finite() && (0.0..0.01).contains(&e), "{csv}");
         }
     }
-    assert!(rows[1..].iter().any(|r| r[12] == "true"), "{csv}");
+    assert_eq!(rows[1][0], "0.9");
+    assert!(worst(&rows[2]) < worst(&rows[1]), "{csv}");
+    // The Pareto column is the front of (wall time, worst error) over the settings (not the
+    // reference), recomputed here from the other columns.
+    for (k, r) in rows.iter().enumerate().skip(1) {
+        let (w, e) = (num(r, 1), worst(r));
+        let dominated = rows[1..].iter().any(|q| {
+            let (w2, e2) = (num(q, 1), worst(q));
+            w2 <= w && e2 <= e && (w2 < w || e2 < e)
+        });
+        assert_eq!(r[12], (!dominated).to_string(), "row {k}: {csv}");
+    }
+    assert_eq!(rows[0][12], "false", "the reference is not a candidate");
     assert!(
         std::fs::metadata(out.join("error_vs_runtime.svg"))
             .unwrap()

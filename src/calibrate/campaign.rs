@@ -257,6 +257,7 @@ impl Campaign {
                 "a scene with test.kind = \"monotonic\"".into(),
             ));
         }
+        check_bounds_in_scene(&name, &text, "monotonic", &m.parameters, &monotonic_scene)?;
         if let Some(p) = file.fidelity {
             monotonic_scene = monotonic_scene.with_preset(p);
         }
@@ -302,6 +303,7 @@ impl Campaign {
                         "a cyclic scene with a [fatigue] section".into(),
                     ));
                 }
+                check_bounds_in_scene(&name, &text, "fatigue", &f.parameters, &scene)?;
                 if let Some(p) = f.fidelity.or(file.fidelity) {
                     scene = scene.with_preset(p);
                 }
@@ -374,6 +376,40 @@ fn check_design(
         )),
         _ => Ok(()),
     }
+}
+
+/// Each bound of each parameter, set alone in the stage's scene, must satisfy the scene
+/// loader's rule for the fields it sets (a dilation angle of 0 or an ω of 1 is refused here,
+/// not found by a failed DEM run). Rules that tie several fields together are left to the
+/// runs: a point that breaks one is recorded as failed.
+fn check_bounds_in_scene(
+    file: &str,
+    text: &str,
+    stage: &str,
+    params: &[Parameter],
+    scene: &Scene,
+) -> Result<(), InputError> {
+    for p in params {
+        for bound in [p.lower, p.upper] {
+            let mut f = scene.file.clone();
+            for field in p.fields() {
+                super::params::set(&mut f, field, bound);
+            }
+            if let Err(e) = crate::io::scene::validate_file(&f, file)
+                && p.fields()
+                    .any(|field| e.field.rsplit('.').next() == Some(field))
+            {
+                return Err(bad(
+                    file,
+                    text,
+                    &format!("{stage}.parameters.{}", p.name),
+                    format!("{}–{}", p.lower, p.upper),
+                    format!("the bound {bound}: {} {}", e.field, e.allowed),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn check_stage(

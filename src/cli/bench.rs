@@ -81,6 +81,16 @@ struct Case {
 
 /// Executes `cemdem bench`.
 pub fn execute(a: &BenchArgs) -> Result<(), Error> {
+    use super::args;
+    args::count("--steps", a.steps, 1, 10_000_000)?;
+    args::count("--repeats", a.repeats as u64, 1, 100)?;
+    for &t in &a.threads {
+        args::threads("--threads", t)?;
+    }
+    for &n in &a.discs {
+        args::count("--discs", n as u64, 100, 2_000_000)?;
+    }
+    args::number("--bond-factor", a.bond_factor, 1.0, 2.0, true)?;
     let scene = Scene::load(&a.scene)?;
     if a.child {
         let t = a.threads.first().copied().unwrap_or(1);

@@ -53,6 +53,10 @@ pub struct CalibrateArgs {
 
 /// Executes `cemdem calibrate`.
 pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
+    super::args::threads("--threads", a.threads)?;
+    super::args::number("--target", a.target, 0.0, 10.0, true)?;
+    super::args::number("--fatigue-target", a.fatigue_target, 0.0, 10.0, true)?;
+    super::args::count("--direct-starts", a.direct_starts as u64, 1, 100)?;
     let campaign = Campaign::load(&a.campaign)?;
     if a.resume && !a.out.join("evaluations.jsonl").exists() {
         return Err(InputError {

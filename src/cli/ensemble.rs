@@ -7,9 +7,10 @@ use std::time::Instant;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::args::{self, bad};
 use crate::ensemble::summary::summarise;
 use crate::ensemble::{self, EnsembleSpec, Member, members_csv, run_members, scene_key};
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::io::output::{write_file, write_json};
 use crate::io::scene::{Scene, TestSection};
 use crate::report::ensemble_svg::{write_degradation_overlay_svg, write_ecdf_svg, write_psn_svg};
@@ -36,26 +37,15 @@ pub struct EnsembleArgs {
     pub stress_ratios: Vec<f64>,
 }
 
-fn bad(field: &str, value: String, allowed: &str) -> Error {
-    InputError {
-        file: "command line".into(),
-        line: None,
-        field: field.into(),
-        value,
-        allowed: allowed.into(),
-    }
-    .into()
-}
+/// Most members an ensemble accepts.
+pub const MAX_SAMPLES: u64 = 10_000;
 
 /// Executes `cemdem ensemble`.
 pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
     let start = Instant::now();
-    if a.samples == 0 {
-        return Err(bad("--samples", "0".into(), "an integer ≥ 1"));
-    }
-    if let Some(sr) = a.stress_ratios.iter().find(|&&sr| !(sr > 0.0 && sr <= 1.2)) {
-        return Err(bad("--stress-ratios", format!("{sr}"), "each in (0, 1.2]"));
-    }
+    args::count("--samples", a.samples as u64, 1, MAX_SAMPLES)?;
+    args::stress_ratios("--stress-ratios", &a.stress_ratios)?;
+    args::threads("--threads", a.threads)?;
     let scene = Scene::load(&a.scene)?;
     if !a.stress_ratios.is_empty() && !matches!(scene.file.test, TestSection::Cyclic(_)) {
         return Err(bad(

@@ -1,5 +1,6 @@
 //! Command-line interface: one file per subcommand.
 
+pub mod args;
 pub mod bench;
 pub mod calibrate;
 pub mod design;

@@ -36,6 +36,9 @@ pub struct RunArgs {
 
 /// Executes `cemdem run`.
 pub fn execute(a: &RunArgs) -> Result<(), Error> {
+    if let Some(t) = a.threads {
+        super::args::threads("--threads", t)?;
+    }
     let mut scene = Scene::load(&a.scene)?;
     if let Some(seed) = a.seed {
         scene = scene.with_seed(seed);

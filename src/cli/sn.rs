@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::io::output::{OutputDir, write_file};
 use crate::io::scene::TestSection;
 use crate::report::write_sn_svg;
@@ -45,19 +45,9 @@ pub struct SnPoint {
 
 /// Executes `cemdem sn`.
 pub fn execute(a: &SnArgs) -> Result<(), Error> {
+    super::args::stress_ratios("--stress-ratios", &a.stress_ratios)?;
+    super::args::threads("--threads", a.threads)?;
     let scene = super::load_cyclic(&a.scene, "`cemdem sn`")?;
-    for &sr in &a.stress_ratios {
-        if !(sr > 0.0 && sr <= 1.2) {
-            return Err(InputError {
-                file: "command line".into(),
-                line: None,
-                field: "--stress-ratios".into(),
-                value: format!("{sr}"),
-                allowed: "each stress ratio must be in (0, 1.2]".into(),
-            }
-            .into());
-        }
-    }
     let dir = OutputDir::create(&a.out)?;
     let mut points = Vec::new();
     for &sr in &a.stress_ratios {

@@ -101,6 +101,8 @@ fn ratio_at(reference: &[CycleRecord], e0: f64, n: f64) -> f64 {
 
 /// Executes `cemdem study`.
 pub fn execute(a: &StudyArgs) -> Result<(), Error> {
+    super::args::threads("--threads", a.threads)?;
+    super::args::count("--samples", a.samples as u64, 1, 1000)?;
     let knob = match a.knob {
         Knob::CycleJump => return cycle_jump(a),
         Knob::TimeStep => MonotonicKnob::TimeStep,
@@ -115,6 +117,20 @@ pub fn execute(a: &StudyArgs) -> Result<(), Error> {
 /// The cycle-jump study.
 fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
     let scene = super::load_cyclic(&a.scene, "the cycle-jump study")?;
+    for &tol in &a.tolerances {
+        let mut sc = scene.clone();
+        if let TestSection::Cyclic(t) = &mut sc.file.test {
+            t.jump_damage = tol;
+        }
+        super::args::scene_rules("--tolerances", tol, &sc)?;
+        if tol <= 0.0 {
+            return Err(super::args::bad(
+                "--tolerances",
+                tol,
+                "a damage increment per jump in (0, 1) (the ΔN = 1 reference always runs)",
+            ));
+        }
+    }
     let dir = OutputDir::create(&a.out)?;
     let run_with = |tol: f64| {
         let mut sc = scene.clone();

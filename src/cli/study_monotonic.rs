@@ -19,6 +19,20 @@ struct Cached {
     outcome: Outcome,
 }
 
+/// Checks one setting of a knob: a finite number in the knob's range, and a scene the scene
+/// loader's rules accept once the setting is applied.
+fn check_setting(knob: MonotonicKnob, scene: &Scene, arg: &str, v: f64) -> Result<(), Error> {
+    use super::args;
+    match knob {
+        // Beyond twice the estimated critical step the leapfrog scheme diverges.
+        MonotonicKnob::TimeStep => args::number(arg, v, 0.0, 2.0, true)?,
+        MonotonicKnob::LoadingRate => args::number(arg, v, 0.0, 100.0, true)?,
+        _ if !v.is_finite() => return Err(args::bad(arg, v, "a finite number")),
+        _ => {}
+    }
+    args::scene_rules(arg, v, &knob.apply(scene, v))
+}
+
 /// Executes a monotonic fidelity study.
 pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
     let scene = Scene::load(&a.scene)?;
@@ -38,6 +52,12 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
     } else {
         a.settings.clone()
     };
+    for &v in &settings {
+        check_setting(knob, &scene, "--settings", v)?;
+    }
+    if let Some(r) = a.reference {
+        check_setting(knob, &scene, "--reference", r)?;
+    }
     let reference = a.reference.unwrap_or(default_ref);
     let dir = OutputDir::create(&a.out)?;
     let run = |v: f64| {

@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use clap::Args;
 use rayon::prelude::*;
 
+use super::args::{self, bad};
 use crate::calibrate::params;
-use crate::error::{Error, InputError};
+use crate::error::Error;
 use crate::io::output::write_file_atomic;
 use crate::io::scene::{Scene, TestSection};
 use crate::run::run_monotonic_scene;
@@ -37,19 +38,10 @@ pub struct TwinArgs {
     pub threads: usize,
 }
 
-fn bad(field: &str, value: String, allowed: &str) -> Error {
-    InputError {
-        file: "command line".into(),
-        line: None,
-        field: field.into(),
-        value,
-        allowed: allowed.into(),
-    }
-    .into()
-}
-
 /// Executes `cemdem twin`.
 pub fn execute(a: &TwinArgs) -> Result<(), Error> {
+    args::threads("--threads", a.threads)?;
+    args::stress_ratios("--stress-ratios", &a.stress_ratios)?;
     let mut scene = Scene::load(&a.scene)?;
     for s in &a.sets {
         let (k, v) = s
@@ -70,6 +62,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 ),
             ));
         }
+        args::scene_rules("--set", s, &scene)?;
     }
     crate::io::scene::material_params(&scene.file.material)
         .map_err(|why| bad("--set", a.sets.join(","), &why))?;
@@ -148,7 +141,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
             }
             TestSection::Cyclic(_) => {
                 if a.stress_ratios.is_empty() {
-                    return Err(bad("--stress-ratios", "none".into(), "at least one stress ratio for a cyclic scene"));
+                    return Err(bad("--stress-ratios", "none", "at least one stress ratio for a cyclic scene"));
                 }
                 let runs = crate::run::run_grid(&scene, &a.stress_ratios, &a.seeds, None, None);
                 let mut sn = head("cyclic four-point bending (S–N)", None);

@@ -72,6 +72,19 @@ impl Table {
     /// Reads a CSV file (leading `#` comments allowed) as text cells.
     pub(crate) fn read(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| InputError {
+            file: file.clone(),
+            line: None,
+            field: "file".into(),
+            value: format!("unreadable ({e})"),
+            allowed: "a readable CSV file".into(),
+        })?;
+        Self::parse(&text, &file)
+    }
+
+    /// Parses CSV text read from `file` (named in errors).
+    pub(crate) fn parse(text: &str, file: &str) -> Result<Self, InputError> {
+        let file = file.to_string();
         let err = |line: Option<usize>, field: &str, value: String, allowed: &str| InputError {
             file: file.clone(),
             line,
@@ -79,14 +92,6 @@ impl Table {
             value,
             allowed: allowed.into(),
         };
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            err(
-                None,
-                "file",
-                format!("unreadable ({e})"),
-                "a readable CSV file",
-            )
-        })?;
         // Leading `#` comments are provenance; data rows keep their file line numbers.
         let mut body = String::new();
         let mut lines = Vec::new();
@@ -241,7 +246,15 @@ const MAX_STRAIN: f64 = 0.02;
 
 /// Reads one monotonic curve (`flexural_strain,flexural_stress_mpa`).
 pub fn read_flexural_curve(path: &Path) -> Result<FlexuralCurve, InputError> {
-    let t = Table::read(path)?;
+    flexural_curve(Table::read(path)?)
+}
+
+/// Parses one monotonic curve from CSV text (`file` names it in errors).
+pub fn parse_flexural_curve(text: &str, file: &str) -> Result<FlexuralCurve, InputError> {
+    flexural_curve(Table::parse(text, file)?)
+}
+
+fn flexural_curve(t: Table) -> Result<FlexuralCurve, InputError> {
     let strain = t.numbers("flexural_strain", CURVE_COLUMNS)?;
     let stress = t.numbers("flexural_stress_mpa", CURVE_COLUMNS)?;
     if let Some((i, &e)) = strain
@@ -294,8 +307,16 @@ pub fn read_flexural_curve(path: &Path) -> Result<FlexuralCurve, InputError> {
 /// Reads one modulus-degradation curve (`cycle` and `flexural_modulus_mpa` or
 /// `modulus_ratio`).
 pub fn read_degradation(path: &Path) -> Result<DegradationCurve, InputError> {
+    degradation(Table::read(path)?)
+}
+
+/// Parses one modulus-degradation curve from CSV text (`file` names it in errors).
+pub fn parse_degradation(text: &str, file: &str) -> Result<DegradationCurve, InputError> {
+    degradation(Table::parse(text, file)?)
+}
+
+fn degradation(t: Table) -> Result<DegradationCurve, InputError> {
     const COLS: &str = "cycle and flexural_modulus_mpa (or modulus_ratio)";
-    let t = Table::read(path)?;
     let cycle = t.numbers("cycle", COLS)?;
     let ratio = if t.has("modulus_ratio") {
         let r = t.numbers("modulus_ratio", COLS)?;
@@ -343,8 +364,16 @@ pub fn read_degradation(path: &Path) -> Result<DegradationCurve, InputError> {
 
 /// Reads S–N points (`stress_ratio,cycles_to_failure,runout`).
 pub fn read_sn(path: &Path) -> Result<Vec<SnPoint>, InputError> {
+    sn_points(Table::read(path)?)
+}
+
+/// Parses S–N points from CSV text (`file` names it in errors).
+pub fn parse_sn(text: &str, file: &str) -> Result<Vec<SnPoint>, InputError> {
+    sn_points(Table::parse(text, file)?)
+}
+
+fn sn_points(t: Table) -> Result<Vec<SnPoint>, InputError> {
     const COLS: &str = "stress_ratio,cycles_to_failure,runout";
-    let t = Table::read(path)?;
     let sr = t.numbers("stress_ratio", COLS)?;
     let n = t.numbers("cycles_to_failure", COLS)?;
     let runout: Vec<bool> = t

@@ -539,6 +539,16 @@ impl Checker<'_> {
     }
 }
 
+/// Most discs a specimen may have: an upper estimate beyond this (a filler far finer than
+/// the beam) is refused at load rather than left to exhaust memory while packing.
+pub const MAX_DISCS: f64 = 2.0e6;
+
+/// Checks a scene that was built or edited in memory against the loader's rules (errors name
+/// the field, without a line).
+pub fn validate_file(f: &SceneFile, file: &str) -> Result<(), InputError> {
+    validate(f, "", file)
+}
+
 fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
     let c = Checker { text, file };
     let s = &f.specimen;
@@ -571,6 +581,23 @@ fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
         ));
     }
     c.open("specimen", "porosity", s.porosity, 0.0, 0.5)?;
+    // Every disc is at least the filler: the solid area over a filler disc's bounds the count.
+    let discs = (1.0 - s.porosity) * s.length_mm * s.depth_mm
+        / (0.25 * std::f64::consts::PI * s.filler_diameter_mm.powi(2));
+    if discs > MAX_DISCS {
+        return Err(c.err(
+            "specimen",
+            "filler_diameter_mm",
+            format!("{}", s.filler_diameter_mm),
+            &format!(
+                "gives up to {discs:.2e} discs in this beam; at most {MAX_DISCS:.0e} are \
+                 allowed (a filler diameter ≥ {:.3} mm)",
+                ((1.0 - s.porosity) * s.length_mm * s.depth_mm
+                    / (0.25 * std::f64::consts::PI * MAX_DISCS))
+                    .sqrt()
+            ),
+        ));
+    }
     c.open(
         "specimen",
         "overlap_tolerance",

@@ -8,32 +8,26 @@
 //! Cycles: a few warm-up cycles with ΔN = 1, then each explicit cycle is followed by one
 //! deterministic end-of-cycle pass over all bonds that applies ΔN − 1 further cycles: Paris
 //! damage for bonds that stayed below their yield surface, and the repeated plastic increment
-//! for bonds that ratcheted on it. ΔN is capped by a damage increment per jump (for both kinds
-//! of increment) and by the number of cycles that would bring the tiring contact closest to
-//! yield onto its yield surface, so no contact crosses it inside a jump; that estimate takes
-//! the larger of the contact's own fatigue and the measured rise of its peak loading level
-//! (load shed onto it by its neighbours).
+//! for bonds that ratcheted on it. How ΔN is chosen is the policy of [`super::jump`]: no bond
+//! may cross its yield surface inside a jump, and (with `resolve_omega`) a jump ends where
+//! the first tiring bond's falling loading level reaches ω. The fatigue criterion is a
+//! threshold: a tiring bond relaxes (its fatigue displacement unloads it), and in an
+//! every-cycle run many bonds end up hovering at r ≈ ω, tiring in some cycles and not in
+//! others; extrapolating their Paris rate past ω over-damages them and keeps the beam from
+//! shaking down.
 //!
-//! The fatigue criterion ω is a threshold too: a tiring contact relaxes (its fatigue
-//! displacement unloads it), and in an every-cycle run many contacts end up hovering at
-//! r ≈ ω, tiring in some cycles and not in others, or fall below it for good. Extrapolating
-//! their Paris rate past ω over-damages them and keeps the beam from shaking down; at SR 0.77
-//! on the quick scene that turned a runout into a failure after 4 768 cycles. So, with
-//! `resolve_omega` (the default), ΔN is also capped where the first tiring contact's falling
-//! level, extrapolated linearly from the previous explicit cycle, reaches ω; without it, such
-//! a contact only stops tiring at that point inside the jump (cheaper, biased).
-//!
-//! Shake-down: when no contact tires or yields for [`SHAKEDOWN_CYCLES`] explicit cycles in a
-//! row, the beam is taken to have shaken down, and the test ends as a runout at `max_cycles`
-//! (also with ΔN = 1). This is a rule, not a proof: a quiet cycle leaves the bond state as it
-//! was, but the dynamic state differs slightly from one explicit cycle to the next, so a
-//! contact hovering just below ω can tire again later.
+//! Shake-down: a beam in which nothing tires or yields for a few explicit cycles ends as a
+//! runout at `max_cycles`. This is a rule, not a proof: a quiet cycle leaves the bond state as
+//! it was, but the dynamic state differs slightly from one explicit cycle to the next, so a
+//! bond hovering just below ω can tire again later.
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::four_point::{Gauges, Rig, load};
-use super::guard::energy_guard;
+use super::guard::{energy_guard, step_budget};
+pub use super::jump::JumpLimit;
+use super::jump::{JumpCaps, JumpPolicy, JumpState};
 use crate::error::{Error, Result, SimFailure};
 use crate::solver::{CycleRate, DamagePlasticFatigue, Solver};
 
@@ -82,50 +76,6 @@ pub struct CycleRecord {
     pub limit: JumpLimit,
 }
 
-/// What set the length of a jump (the smallest of the caps, or why there was none).
-#[derive(
-    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum JumpLimit {
-    /// Warm-up cycle, ΔN = 1 mode, or no bond tiring or yielding: ΔN = 1.
-    #[default]
-    None,
-    /// The settling cycle after a jump: ΔN = 1.
-    Settling,
-    /// The damage increment per jump (`jump_damage` over the largest rate).
-    Damage,
-    /// A tiring bond's own fatigue would take it to its yield surface.
-    Yield,
-    /// A tiring bond's measured level trend would take it to its yield surface.
-    YieldTrend,
-    /// A tiring bond's falling level would reach ω.
-    Omega,
-    /// `max_jump`.
-    MaxJump,
-    /// The end of the test (`max_cycles`).
-    MaxCycles,
-    /// Shake-down: the test jumps to `max_cycles`.
-    Shakedown,
-}
-
-impl JumpLimit {
-    /// The name used in `summary.json` and `degradation.csv`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::Settling => "settling",
-            Self::Damage => "damage",
-            Self::Yield => "yield",
-            Self::YieldTrend => "yield_trend",
-            Self::Omega => "omega",
-            Self::MaxJump => "max_jump",
-            Self::MaxCycles => "max_cycles",
-            Self::Shakedown => "shakedown",
-        }
-    }
-}
-
 /// How a cyclic test ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -159,16 +109,6 @@ pub struct CyclicResult {
     /// Steps taken.
     pub steps: u64,
 }
-
-/// Damage, as a fraction of `jump_damage`, that a tiring bond may get wrong past a crossing
-/// extrapolated from its measured level trend (of ω or of its yield surface) before it limits
-/// a jump: a fraction of a cycle for bonds that tire at ordinary rates (1e-4 per cycle), but
-/// bonds with negligible rates (C × 1e-6), whose level only jitters, do not force
-/// every-cycle runs.
-const SLACK: f64 = 1e-5;
-
-/// Consecutive explicit cycles without any tiring or yielding bond that mark a shake-down.
-pub const SHAKEDOWN_CYCLES: u32 = 5;
 
 /// Loop-carried state of the load servo: roller travel, the work put in (for the energy
 /// guard), the load / travel stiffness and the trough of the last cycle.
@@ -281,7 +221,9 @@ pub fn run_cyclic(
 ) -> Result<CyclicResult> {
     let dims = rig.dims();
     let dt = s.numerics.dt;
-    let steps_per_cycle = (prog.period / dt).round().max(20.0) as u64;
+    let steps_per_cycle = step_budget(prog.period, dt, "load cycle")?
+        .round()
+        .max(20.0) as u64;
     let tau = prog.period / 20.0;
     let mut sv = ServoState {
         travel: 0.0,
@@ -308,9 +250,14 @@ pub fn run_cyclic(
     let mut cycles = Vec::new();
     let mut n = 0.0f64;
     let mut explicit = 0u32;
-    let mut last_jump = 1.0f64;
-    let mut quiet = 0u32;
-    let mut shakedown = None;
+    let policy = JumpPolicy {
+        warmup_cycles: prog.warmup_cycles,
+        jump_damage: prog.jump_damage,
+        max_jump: prog.max_jump,
+        max_cycles: prog.max_cycles,
+        resolve_omega: prog.resolve_omega,
+    };
+    let mut jumps = JumpState::default();
     let mut e_init = f64::NAN;
     let mut d_first = f64::NAN;
     let mut modulus_drop = None;
@@ -331,74 +278,9 @@ pub fn run_cyclic(
         // End-of-cycle pass: Paris rates, jump length, fatigue increments (one pass, parallel
         // over bonds, each bond independent: deterministic).
         let rates = cycle_rates(s);
-        let (rate_max, own_cap, trend_cap, omega_cap) = s
-            .bonds
-            .iter()
-            .zip(&rates)
-            .filter(|(b, _)| b.is_intact())
-            .fold(
-                (0.0f64, f64::INFINITY, f64::INFINITY, f64::INFINITY),
-                |a, (_, c)| {
-                    // A bond whose Paris damage beyond a measured-trend crossing (of ω, or of
-                    // its yield surface) would stay below SLACK × jump_damage does not limit
-                    // the jump.
-                    let slack = if c.rate > 0.0 {
-                        SLACK * prog.jump_damage / c.rate
-                    } else {
-                        0.0
-                    };
-                    (
-                        a.0.max(c.rate.max(c.plastic_rate)),
-                        a.1.min(c.cycles_to_yield),
-                        a.2.min(c.cycles_to_yield_trend + slack),
-                        a.3.min(c.cycles_to_omega + slack),
-                    )
-                },
-            );
-        let omega_cap = if prog.resolve_omega {
-            omega_cap
-        } else {
-            f64::INFINITY
-        };
-        // After a jump, one settling cycle (ΔN = 1) lets the load redistribute before the next
-        // jump is sized: the first cycle after a jump carries the re-equilibration, and
-        // extrapolating its increments over-predicts damage.
-        let settling = last_jump > 1.0;
-        // Shake-down: when no bond has tired or yielded for SHAKEDOWN_CYCLES explicit cycles in
-        // a row, the test jumps to max_cycles and ends as a runout (a rule; see the module
-        // docs).
-        if explicit >= prog.warmup_cycles.max(1) && rate_max <= 0.0 {
-            quiet += 1;
-        } else {
-            quiet = 0;
-        }
-        if quiet >= SHAKEDOWN_CYCLES && shakedown.is_none() {
-            shakedown = Some(n + 1.0);
-        }
-        let (jump, limit) = if shakedown.is_some() {
-            ((prog.max_cycles - n).max(1.0), JumpLimit::Shakedown)
-        } else if explicit < prog.warmup_cycles || prog.jump_damage <= 0.0 || rate_max <= 0.0 {
-            (1.0, JumpLimit::None)
-        } else if settling {
-            (1.0, JumpLimit::Settling)
-        } else {
-            // The smallest cap wins (the first listed on a tie).
-            let (cap, limit) = [
-                (prog.jump_damage / rate_max, JumpLimit::Damage),
-                (own_cap, JumpLimit::Yield),
-                (trend_cap, JumpLimit::YieldTrend),
-                (omega_cap, JumpLimit::Omega),
-                (prog.max_jump, JumpLimit::MaxJump),
-                (prog.max_cycles - n, JumpLimit::MaxCycles),
-            ]
-            .into_iter()
-            .fold((f64::INFINITY, JumpLimit::None), |a, b| {
-                if b.0 < a.0 { b } else { a }
-            });
-            (cap.floor().max(1.0), limit)
-        };
+        let caps = JumpCaps::of(&s.bonds, &rates, prog.jump_damage);
+        let (jump, limit) = policy.next(&mut jumps, explicit, n, &caps);
         apply_jump(s, &rates, jump);
-        last_jump = jump;
         cycles.push(CycleRecord {
             cycle: n + 1.0,
             modulus,
@@ -452,7 +334,7 @@ pub fn run_cyclic(
         cycles_to_collapse: collapse,
         end,
         initial_modulus: e_init,
-        shakedown_cycle: shakedown,
+        shakedown_cycle: jumps.shakedown,
         steps: s.step_count,
     })
 }
@@ -488,23 +370,4 @@ fn check_health(s: &Solver<DamagePlasticFatigue>, work: f64) -> Result<()> {
         s.step_count,
         "the load period is too short for this beam",
     )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::JumpLimit;
-
-    #[test]
-    fn jump_limit_names_are_their_serialised_names() {
-        use JumpLimit::*;
-        for l in [
-            None, Settling, Damage, Yield, YieldTrend, Omega, MaxJump, MaxCycles, Shakedown,
-        ] {
-            assert_eq!(serde_json::to_value(l).unwrap(), l.name());
-        }
-        // Records cached before the field existed read as `none`.
-        let old = r#"{"cycle":1.0,"modulus":1.0,"max_deflection":0.0,"peak_load":1.0,"jump":1.0}"#;
-        let r: super::CycleRecord = serde_json::from_str(old).unwrap();
-        assert_eq!(r.limit, None);
-    }
 }

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::four_point::{Gauges, Rig, load};
-use super::guard::energy_guard;
+use super::guard::{energy_guard, step_budget};
 use super::reduction::chord_stiffness;
 use crate::error::{Error, Result, SimFailure};
 use crate::solver::{BondLaw, Solver};
@@ -85,8 +85,12 @@ pub fn run_monotonic<L: BondLaw>(
     progress: &mut dyn FnMut(f64),
 ) -> Result<MonotonicResult> {
     let dt = s.numerics.dt;
-    let max_steps =
-        (3.0 * (prog.max_deflection / prog.roller_speed + prog.ramp) / dt) as u64 + 1000;
+    let max_steps = step_budget(
+        3.0 * (prog.max_deflection / prog.roller_speed + prog.ramp),
+        dt,
+        "monotonic test",
+    )? as u64
+        + 1000;
     let mut curve = Vec::new();
     let (mut peak_load, mut peak_index) = (0.0f64, 0usize);
     let mut energy_ratio = 0.0;

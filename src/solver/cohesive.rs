@@ -351,7 +351,15 @@ mod tests {
             }
             assert_eq!(s.tau, 0.0);
         }
-        assert!(rel(peak, p.tensile_strength) <= 1e-6 || peak <= p.tensile_strength);
+        // The stress never exceeds the strength, and the peak is the closed form's at the
+        // first step past the elastic limit (the curve is checked point by point above).
+        assert!(peak <= p.tensile_strength * (1.0 + 1e-12), "peak {peak}");
+        let u1 = (uy / 0.5e-6).floor() * 0.5e-6 + 0.5e-6;
+        let first = p.tensile_strength * (-(u1 - uy) / p.softening_normal).exp();
+        assert!(
+            rel(peak, first.max(KN * (u1 - 0.5e-6))) <= 1e-6,
+            "peak {peak}"
+        );
     }
 
     #[test]
@@ -505,12 +513,23 @@ mod tests {
             );
             let tau0 = s * p.shear_strength_at_zero_normal();
             assert!(p.yield_function(0.0, tau0, d).abs() <= 1e-6 * p.tensile_strength);
-            // Asymptotic slope tanφ.
-            let (s1, s2) = (-1e9, -2e9);
-            let t = |sg: f64| {
-                ((s * p.cohesion - sg * p.tan_friction).powi(2) - (s * p.a0).powi(2)).sqrt()
+            // Asymptotic slope tanφ, from points on the surface that the yield function
+            // itself gives (bisection in τ at two deep compressions).
+            let on_surface = |sg: f64| {
+                let (mut lo, mut hi) = (0.0, 1e12);
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if p.yield_function(sg, mid, d) > 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                0.5 * (lo + hi)
             };
-            assert!(rel((t(s2) - t(s1)) / (s1 - s2), p.tan_friction) <= 1e-6);
+            let (s1, s2) = (-1e9, -2e9);
+            let slope = (on_surface(s2) - on_surface(s1)) / (s1 - s2);
+            assert!(rel(slope, p.tan_friction) <= 1e-6, "slope {slope}");
         }
         // Seed values (contact_model.md §4.3): a0 = 47.07 kPa, τ0 = 57.10 kPa.
         assert!((p.a0 - 47.07e3).abs() < 10.0);

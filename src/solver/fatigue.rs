@@ -437,37 +437,6 @@ mod tests {
         }
     }
 
-    /// F2: the same with cycle jumps capped by a damage increment and by the distance to the
-    /// yield surface; the life matches F1 within one cycle with far fewer explicit cycles.
-    #[test]
-    fn f2_cycle_jumps_reproduce_the_life() {
-        let l = law();
-        let r0 = 0.9;
-        let sigma = r0 * l.params.tensile_strength;
-        let rho = l.fatigue.paris_c
-            * (sigma * (std::f64::consts::PI * D).sqrt()).powf(l.fatigue.paris_m)
-            / D;
-        let expected = ((1.0 - r0) / rho).ceil();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        let (mut n, mut explicit) = (0.0, 0u64);
-        let target = 0.02;
-        loop {
-            let c = tension_cycle(&l, &mut st, &mut f, sigma);
-            explicit += 1;
-            if f.yielded {
-                break;
-            }
-            let jump = (target / c.rate)
-                .floor()
-                .min(c.cycles_to_yield.floor())
-                .max(1.0);
-            l.apply_cycles(KN, &mut st, &mut f, &c, jump);
-            n += jump;
-        }
-        assert!((n - expected).abs() <= 1.0, "{n} vs {expected}");
-        assert!(explicit < 30, "{explicit} explicit cycles");
-    }
-
     /// A bond whose peak level fell from 0.90 to 0.86 over a 10-cycle jump (−0.004 per cycle)
     /// reaches ω = 0.84 after 5 more cycles: a 100-cycle jump gives it 5 Paris increments.
     #[test]

@@ -1,0 +1,320 @@
+//! No panic and no hang from any numeric command-line value: every subcommand, given a zero,
+//! a negative, a NaN and absurdly large values of each numeric argument, either succeeds or
+//! exits with code 2 and one line that names the argument — never a panic (101), another
+//! failure, or a run of more than a few seconds.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The values tried for every numeric argument.
+const VALUES: [&str; 5] = ["0", "-1", "NaN", "1e30", "100000000000"];
+
+/// Longest a case may run (the valid ones run the tiny scenes).
+const LIMIT: Duration = Duration::from_secs(20);
+
+struct Case {
+    /// The invocation, with `{}` where the value goes and `OUT` for a fresh output folder.
+    args: Vec<&'static str>,
+    /// The argument the value is given to (named in a refusal).
+    arg: &'static str,
+    /// A refusal of the rest of the invocation that shows the value was accepted (the
+    /// calibration cases stop at `--resume` without a run database, so that an accepted value
+    /// does not start a campaign).
+    accepted: Option<&'static str>,
+}
+
+fn case(args: &[&'static str], arg: &'static str) -> Case {
+    Case {
+        args: args.to_vec(),
+        arg,
+        accepted: None,
+    }
+}
+
+fn cases() -> Vec<Case> {
+    const MONO: &str = "tests/data/tiny_monotonic.toml";
+    const CYC: &str = "tests/data/tiny_cyclic_one.toml";
+    let run = ["run", MONO, "--out", "OUT", "--quiet"];
+    let bench = [
+        "bench",
+        MONO,
+        "--steps",
+        "20",
+        "--repeats",
+        "1",
+        "--threads",
+        "1",
+    ];
+    let study = [
+        "study",
+        "time-step",
+        MONO,
+        "--settings",
+        "0.9",
+        "--reference",
+        "0.7",
+        "--out",
+        "OUT",
+        "--threads",
+        "1",
+    ];
+    let calibrate = [
+        "calibrate",
+        "calibrations/twin_small_monotonic.toml",
+        "--out",
+        "OUT",
+        "--resume",
+    ];
+    let twin = [
+        "twin",
+        MONO,
+        "--seeds",
+        "1",
+        "--out",
+        "OUT",
+        "--threads",
+        "1",
+    ];
+    let with = |base: &[&'static str], extra: &[&'static str], arg| {
+        let mut v = base.to_vec();
+        v.extend_from_slice(extra);
+        let mut c = case(&v, arg);
+        if base[0] == "calibrate" {
+            c.accepted = Some("field `--resume`");
+        }
+        c
+    };
+    vec![
+        with(&run, &["--seed", "{}"], "--seed"),
+        with(&run, &["--threads", "{}"], "--threads"),
+        with(&bench, &["--steps", "{}"], "--steps"),
+        with(&bench, &["--repeats", "{}"], "--repeats"),
+        with(&bench, &["--threads", "{}"], "--threads"),
+        with(&bench, &["--discs", "{}"], "--discs"),
+        with(&bench, &["--bond-factor", "{}"], "--bond-factor"),
+        case(
+            &[
+                "sn",
+                CYC,
+                "--stress-ratios",
+                "{}",
+                "--out",
+                "OUT",
+                "--threads",
+                "1",
+            ],
+            "--stress-ratios",
+        ),
+        case(
+            &[
+                "sn",
+                CYC,
+                "--stress-ratios",
+                "0.8",
+                "--out",
+                "OUT",
+                "--threads",
+                "{}",
+            ],
+            "--threads",
+        ),
+        with(&study, &["--settings", "{}"], "--settings"),
+        with(&study, &["--reference", "{}"], "--reference"),
+        with(&study, &["--samples", "{}"], "--samples"),
+        with(&study, &["--threads", "{}"], "--threads"),
+        case(
+            &[
+                "study",
+                "resolution",
+                MONO,
+                "--settings",
+                "{}",
+                "--out",
+                "OUT",
+            ],
+            "--settings",
+        ),
+        case(
+            &["study", "damping", MONO, "--settings", "{}", "--out", "OUT"],
+            "--settings",
+        ),
+        case(
+            &[
+                "study",
+                "cycle-jump",
+                CYC,
+                "--tolerances",
+                "{}",
+                "--out",
+                "OUT",
+            ],
+            "--tolerances",
+        ),
+        case(
+            &[
+                "ensemble",
+                MONO,
+                "--samples",
+                "{}",
+                "--out",
+                "OUT",
+                "--threads",
+                "1",
+            ],
+            "--samples",
+        ),
+        case(
+            &[
+                "ensemble",
+                MONO,
+                "--samples",
+                "1",
+                "--out",
+                "OUT",
+                "--threads",
+                "{}",
+            ],
+            "--threads",
+        ),
+        case(
+            &[
+                "ensemble",
+                CYC,
+                "--samples",
+                "1",
+                "--stress-ratios",
+                "{}",
+                "--out",
+                "OUT",
+            ],
+            "--stress-ratios",
+        ),
+        with(&calibrate, &["--threads", "{}"], "--threads"),
+        with(&calibrate, &["--target", "{}"], "--target"),
+        with(&calibrate, &["--fatigue-target", "{}"], "--fatigue-target"),
+        with(&calibrate, &["--direct-starts", "{}"], "--direct-starts"),
+        with(&calibrate, &["--direct-budget", "{}"], "--direct-budget"),
+        with(&twin, &["--threads", "{}"], "--threads"),
+        case(
+            &[
+                "twin",
+                MONO,
+                "--seeds",
+                "{}",
+                "--out",
+                "OUT",
+                "--threads",
+                "1",
+            ],
+            "--seeds",
+        ),
+        with(&twin, &["--set", "contact_modulus_gpa={}"], "--set"),
+        with(&twin, &["--set", "dilation_angle_deg={}"], "--set"),
+        case(
+            &[
+                "twin",
+                CYC,
+                "--seeds",
+                "1",
+                "--stress-ratios",
+                "{}",
+                "--out",
+                "OUT",
+            ],
+            "--stress-ratios",
+        ),
+    ]
+}
+
+/// Runs one invocation; returns (exit code, stderr, wall time). Killed past [`LIMIT`].
+fn invoke(args: &[String]) -> (Option<i32>, String, Duration) {
+    let t0 = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cemdem"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if t0.elapsed() > LIMIT {
+            let _ = child.kill();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        t0.elapsed(),
+    )
+}
+
+#[test]
+fn every_numeric_argument_is_refused_or_accepted_never_a_panic_or_a_hang() {
+    let root = std::env::temp_dir().join(format!("cemdem-args-{}", std::process::id()));
+    type Job = (String, Vec<String>, &'static str, Option<&'static str>);
+    let jobs: Vec<Job> = cases()
+        .iter()
+        .enumerate()
+        .flat_map(|(k, c)| {
+            let root = root.clone();
+            VALUES.iter().enumerate().map(move |(j, v)| {
+                let out: PathBuf = root.join(format!("{k}-{j}"));
+                let args: Vec<String> = c
+                    .args
+                    .iter()
+                    .map(|a| match *a {
+                        "OUT" => out.display().to_string(),
+                        a if a.contains("{}") => a.replace("{}", v),
+                        a => a.to_string(),
+                    })
+                    .collect();
+                (args.join(" "), args, c.arg, c.accepted)
+            })
+        })
+        .collect();
+    // Two workers: most cases are refused at once, the accepted ones run tiny scenes.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failures = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some((line, args, arg, accepted)) = jobs.get(k) else {
+                        break;
+                    };
+                    let (code, err, wall) = invoke(args);
+                    let ok = match code {
+                        Some(0) => wall < LIMIT,
+                        Some(2) => {
+                            err.lines().count() == 1
+                                && (err.contains(arg) || accepted.is_some_and(|a| err.contains(a)))
+                        }
+                        _ => false,
+                    };
+                    if !ok {
+                        failures.lock().unwrap().push(format!(
+                            "cemdem {line}: exit {code:?} after {:.1} s: {err}",
+                            wall.as_secs_f64()
+                        ));
+                    }
+                }
+            });
+        }
+    });
+    let _ = std::fs::remove_dir_all(&root);
+    let failures = failures.into_inner().unwrap();
+    assert!(
+        failures.is_empty(),
+        "{} of {} invocations:\n{}",
+        failures.len(),
+        jobs.len(),
+        failures.join("\n")
+    );
+}
