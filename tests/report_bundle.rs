@@ -2,7 +2,7 @@
 //! figure loaded (screenshot kept in the test's output folder), the design table from
 //! ensemble outputs against the Austroads relation, and VTK files read back with meshio.
 //!
-//! Needs `/usr/bin/chromium` and Python's `meshio`; `.ci/run` installs both.
+//! Needs `/usr/bin/chromium` and Python's `meshio`; `scripts/test.sh` installs both.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -31,7 +31,8 @@ fn chromium() -> PathBuf {
     );
     assert!(
         p.exists(),
-        "headless Chromium not found at {} (Debian package `chromium`; .ci/run installs it)",
+        "headless Chromium not found at {}: `apt-get install chromium` (scripts/test.sh \
+         installs it)",
         p.display()
     );
     p
@@ -236,6 +237,15 @@ print(verts, lines)
 "#,
         files.last().unwrap().display()
     );
+    let have = Command::new("python3")
+        .args(["-c", "import meshio"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        have,
+        "Python's meshio is not installed: `python3 -m pip install meshio` (scripts/test.sh \
+         installs it)"
+    );
     let o = Command::new("python3")
         .arg("-c")
         .arg(&script)
@@ -243,7 +253,7 @@ print(verts, lines)
         .unwrap();
     assert!(
         o.status.success(),
-        "meshio (pip install meshio; .ci/run installs it): {}",
+        "reading the VTK file with meshio failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
     let counts: Vec<u64> = String::from_utf8_lossy(&o.stdout)

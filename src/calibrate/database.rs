@@ -106,6 +106,8 @@ pub struct Database {
     file: Mutex<std::fs::File>,
     /// DEM runs reused from disk in this run.
     pub reused: std::sync::atomic::AtomicUsize,
+    /// Wall time of each evaluation this run used, stored or new, by key (s).
+    used: Mutex<HashMap<String, f64>>,
 }
 
 impl Database {
@@ -141,6 +143,7 @@ impl Database {
             by_key,
             file: Mutex::new(file),
             reused: Default::default(),
+            used: Default::default(),
         })
     }
 
@@ -152,16 +155,34 @@ impl Database {
     /// A stored evaluation.
     pub fn get(&self, key: &str) -> Option<Evaluation> {
         let e = self.by_key.get(key).cloned();
-        if e.is_some() {
-            let runs = e.as_ref().map_or(0, |e| e.dem_runs);
+        if let Some(e) = &e {
             self.reused
-                .fetch_add(runs, std::sync::atomic::Ordering::Relaxed);
+                .fetch_add(e.dem_runs, std::sync::atomic::Ordering::Relaxed);
+            self.mark_used(e);
         }
         e
     }
 
+    fn mark_used(&self, e: &Evaluation) {
+        if let Ok(mut u) = self.used.lock() {
+            u.insert(e.key.clone(), e.wall_s);
+        }
+    }
+
+    /// The DEM compute time of the evaluations this run used (s): each one's wall time as
+    /// recorded when it ran, whether it was run now or found in the database. A rerun from
+    /// the database reports the original campaign's cost here.
+    pub fn used_wall_s(&self) -> f64 {
+        self.used.lock().map_or(0.0, |u| {
+            let mut w: Vec<(&String, &f64)> = u.iter().collect();
+            w.sort_by(|a, b| a.0.cmp(b.0));
+            w.iter().map(|(_, s)| **s).sum()
+        })
+    }
+
     /// Appends an evaluation and syncs the file.
     pub fn append(&self, e: &Evaluation) -> Result<()> {
+        self.mark_used(e);
         let mut line = serde_json::to_string(e).map_err(|e| Error::Other(e.to_string()))?;
         line.push('\n');
         let mut f = self

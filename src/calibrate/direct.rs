@@ -25,6 +25,10 @@ pub struct DirectOutcome {
     pub dem_runs: usize,
     /// DEM runs until the misfit first reached the target (None: not within the budget).
     pub dem_runs_to_target: Option<usize>,
+    /// Every point the search evaluated was infeasible (no DEM run could be made there, for
+    /// example C0 ≤ σt0·tanφ): the simplex had nothing to follow and stopped. Such a start
+    /// says nothing about how many runs Nelder–Mead needs and is left out of the medians.
+    pub infeasible: bool,
     /// The target misfit.
     pub target_misfit: f64,
     /// Best misfit found.
@@ -76,6 +80,7 @@ pub fn direct_nelder_mead(
         points: 0,
         dem_runs: 0,
         dem_runs_to_target: None,
+        infeasible: false,
         target_misfit: target,
         best_misfit: f64::INFINITY,
         misfits: vec![],
@@ -124,5 +129,6 @@ pub fn direct_nelder_mead(
         .into_inner()
         .map_err(|_| crate::error::Error::Other("direct search lock poisoned".into()))?;
     out.points = out.misfits.len();
+    out.infeasible = out.dem_runs == 0;
     Ok(out)
 }

@@ -168,6 +168,10 @@ pub struct CalibrationSummary {
     pub dem_evaluations_reused: usize,
     /// Q² by stage.
     pub surrogate_q2: Vec<(String, f64)>,
+    /// DEM compute time of the campaign (s): the wall times of its evaluations, summed from
+    /// the run database, as they were when each ran (a rerun that reuses them keeps the
+    /// original cost here).
+    pub dem_wall_s: f64,
     /// Wall time of this invocation (s).
     pub wall_s: f64,
     /// Threads.
@@ -402,6 +406,7 @@ pub fn run_campaign(
         dem_evaluations,
         dem_evaluations_reused: reused,
         surrogate_q2: q2,
+        dem_wall_s: db.used_wall_s(),
         wall_s: start.elapsed().as_secs_f64(),
         threads: rayon::current_num_threads(),
     };

@@ -162,6 +162,17 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
             let show = |v: Option<usize>| {
                 v.map_or(format!("not within {budget} points"), |n| format!("{n} DEM runs"))
             };
+            let describe = |d: &direct::DirectOutcome| {
+                if d.infeasible {
+                    format!(
+                        "infeasible start: all {} points infeasible, no DEM run (left out of \
+                         the median)",
+                        d.points
+                    )
+                } else {
+                    show(d.dem_runs_to_target)
+                }
+            };
             let mut runs = Vec::new();
             for start in direct::starts(&campaign, a.direct_starts) {
                 let d = direct_nelder_mead(&campaign, &db, budget, a.target, &start)?;
@@ -171,27 +182,17 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                     d.best_misfit,
                     d.dem_runs,
                     a.target,
-                    show(d.dem_runs_to_target)
+                    describe(&d)
                 );
                 runs.push(d);
             }
-            let mut reach: Vec<usize> = runs
-                .iter()
-                .map(|d| d.dem_runs_to_target.unwrap_or(usize::MAX))
-                .collect();
-            reach.sort_unstable();
-            let median = reach[reach.len() / 2];
-            let median = (median != usize::MAX).then_some(median);
             println!(
-                "median over {} starts: target after {}; surrogate search: {}",
-                runs.len(),
-                show(median),
+                "surrogate search: {} (benches/calibration_vs_nm.sh takes the medians)",
                 show(s.monotonic.dem_runs_to_target)
             );
             let report = serde_json::json!({
                 "budget_points": budget,
                 "target_misfit": a.target,
-                "median_dem_runs_to_target": median,
                 "surrogate_dem_runs_to_target": s.monotonic.dem_runs_to_target,
                 "starts": runs,
             });
