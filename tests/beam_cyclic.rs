@@ -3,9 +3,9 @@
 use std::path::Path;
 
 use cemdem::error::SimFailure;
-use cemdem::io::scene::{Scene, TestSection};
 use cemdem::lab::CyclicEnd;
-use cemdem::run::{CyclicRun, run_cyclic_scene};
+use cemdem::lab::{CyclicRun, run_cyclic_scene};
+use cemdem::scene::{Scene, TestSection};
 
 fn scene(edit: impl FnOnce(&mut Scene)) -> Scene {
     let mut s = Scene::load(Path::new("tests/data/tiny_cyclic.toml")).expect("scene loads");
@@ -13,7 +13,7 @@ fn scene(edit: impl FnOnce(&mut Scene)) -> Scene {
     s
 }
 
-fn test_mut(s: &mut Scene) -> &mut cemdem::io::scene::CyclicSection {
+fn test_mut(s: &mut Scene) -> &mut cemdem::scene::CyclicSection {
     match &mut s.file.test {
         TestSection::Cyclic(t) => t,
         _ => unreachable!(),

@@ -2,9 +2,9 @@
 
 use std::path::Path;
 
-use cemdem::io::scene::Scene;
 use cemdem::lab::{BeamDims, MonotonicResult};
-use cemdem::run::{MonotonicRun, run_monotonic_scene};
+use cemdem::lab::{MonotonicRun, run_monotonic_scene};
+use cemdem::scene::Scene;
 
 fn run(scene: &str, threads: usize) -> MonotonicRun {
     let scene = Scene::load(Path::new(scene)).expect("scene loads");

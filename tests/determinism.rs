@@ -5,11 +5,10 @@
 
 use std::path::{Path, PathBuf};
 
-use cemdem::io::scene::Scene;
 use cemdem::lab::JumpLimit;
-use cemdem::run::{
-    run_cyclic_scene, run_monotonic_scene, write_cyclic_outputs, write_monotonic_outputs,
-};
+use cemdem::lab::{run_cyclic_scene, run_monotonic_scene};
+use cemdem::output::{write_cyclic_outputs, write_monotonic_outputs};
+use cemdem::scene::Scene;
 use cemdem::solver::ParallelTasks;
 
 /// Tasks each pass must offer for two threads to share it in earnest.

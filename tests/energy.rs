@@ -5,9 +5,9 @@
 
 use std::path::Path;
 
-use cemdem::io::scene::Scene;
+use cemdem::lab::run_monotonic_scene;
 use cemdem::lab::{self, run_monotonic};
-use cemdem::run::run_monotonic_scene;
+use cemdem::scene::Scene;
 use cemdem::solver::cohesive::{BondState, Stress, update_bond};
 use cemdem::solver::energy::EnergyBalance;
 use cemdem::solver::{BondLaw, CohesiveParams, DamagePlastic};
@@ -115,7 +115,7 @@ fn balance_with<L: BondLaw + Send>(scene: &Scene, law: L) -> EnergyBalance {
 #[test]
 fn a_bond_law_with_a_wrong_stress_update_breaks_the_balance() {
     let scene = Scene::load(Path::new("data/scenes/quick_monotonic.toml")).unwrap();
-    let params = scene.cohesive_params();
+    let params = scene.cohesive_params().unwrap();
     let right = balance_with(&scene, DamagePlastic { params });
     let plastic = balance_with(&scene, Wrong::PlasticBranch(params));
     let tension = balance_with(&scene, Wrong::Tension(params));

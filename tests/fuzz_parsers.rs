@@ -7,8 +7,8 @@
 
 use std::path::Path;
 
-use cemdem::io::lab_data::{parse_degradation, parse_flexural_curve, parse_sn};
-use cemdem::io::scene::Scene;
+use cemdem::scene::Scene;
+use cemdem::scene::lab_data::{parse_degradation, parse_flexural_curve, parse_sn};
 use proptest::prelude::*;
 
 /// Tokens that stress a parser: numbers at the edges of f64, signs, quotes, brackets, keys.

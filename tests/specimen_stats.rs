@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use cemdem::io::scene::Scene;
+use cemdem::scene::Scene;
 use cemdem::specimen::generate;
 
 #[test]

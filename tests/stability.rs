@@ -6,8 +6,8 @@
 use std::path::Path;
 
 use cemdem::error::{Error, SimFailure};
-use cemdem::io::scene::{Scene, TestSection};
-use cemdem::run::{run_cyclic_scene, run_monotonic_scene};
+use cemdem::lab::{run_cyclic_scene, run_monotonic_scene};
+use cemdem::scene::{Scene, TestSection};
 
 fn scene(file: &str, edit: impl FnOnce(&mut Scene)) -> Scene {
     let mut s = Scene::load(Path::new(file)).expect("scene loads");
@@ -100,7 +100,7 @@ fn cyclic(name: &str, expect: Expect, edit: impl FnOnce(&mut Scene)) {
     });
 }
 
-fn cyclic_test(s: &mut Scene) -> &mut cemdem::io::scene::CyclicSection {
+fn cyclic_test(s: &mut Scene) -> &mut cemdem::scene::CyclicSection {
     match &mut s.file.test {
         TestSection::Cyclic(t) => t,
         _ => unreachable!(),

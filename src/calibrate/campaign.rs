@@ -8,11 +8,11 @@ use serde::{Deserialize, Serialize};
 
 use super::params::Parameter;
 use crate::error::InputError;
-use crate::io::fidelity::Preset;
-use crate::io::lab_data::{
+use crate::scene::lab_data::{
     DegradationCurve, FlexuralCurve, SnPoint, read_degradation, read_flexural_curve, read_sn,
 };
-use crate::io::scene::{Scene, TestSection};
+use crate::scene::preset::Preset;
+use crate::scene::{Scene, TestSection};
 
 /// Stage 1: contact parameters from monotonic flexural curves.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -213,7 +213,7 @@ impl Campaign {
             allowed: "a readable TOML campaign file".into(),
         })?;
         let file: CampaignFile = toml::from_str(&text)
-            .map_err(|e| crate::io::scene::toml_error(&e, &text, &name, "campaign"))?;
+            .map_err(|e| crate::scene::toml_error(&e, &text, &name, "campaign"))?;
         let base = path.parent().unwrap_or(Path::new("."));
         let m = &file.monotonic;
         check_stage(&name, &text, "monotonic", &m.parameters, false)?;
@@ -395,7 +395,7 @@ fn check_bounds_in_scene(
             for field in p.fields() {
                 super::params::set(&mut f, field, bound);
             }
-            if let Err(e) = crate::io::scene::validate_file(&f, file)
+            if let Err(e) = crate::scene::validate_file(&f, file)
                 && p.fields()
                     .any(|field| e.field.rsplit('.').next() == Some(field))
             {

@@ -11,9 +11,9 @@ use super::database::{Database, Evaluation, Purpose, key};
 use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, mean_curve, sn_misfit};
 use super::params::{Parameter, apply};
 use crate::error::{Error, InputError, Result};
-use crate::io::lab_data::{DegradationCurve, SnPoint};
-use crate::io::scene::Scene;
-use crate::run::run_monotonic_scene;
+use crate::lab::run_monotonic_scene;
+use crate::scene::Scene;
+use crate::scene::lab_data::{DegradationCurve, SnPoint};
 
 /// What every evaluation of a stage shares.
 pub struct StageContext<'a> {
@@ -101,7 +101,7 @@ impl StageContext<'_> {
     pub fn feasible(&self, u: &[f64]) -> std::result::Result<(), String> {
         let mut file = self.scene.file.clone();
         apply(&mut file, self.params, u);
-        crate::io::scene::material_params(&file.material).map(|_| ())
+        crate::scene::material_params(&file.material).map(|_| ())
     }
 
     fn evaluate_one(
@@ -153,7 +153,7 @@ impl StageContext<'_> {
             data: Some(data.to_string()),
             ..Default::default()
         };
-        if let Err(why) = crate::io::scene::material_params(&file.material) {
+        if let Err(why) = crate::scene::material_params(&file.material) {
             // Not a DEM failure: the point is outside the material's valid region.
             e.failures = vec![format!("infeasible: {why}")];
             self.db.append(&e)?;
@@ -225,7 +225,7 @@ impl StageContext<'_> {
                 caps,
             } => {
                 let ratios = self.data.stress_ratios();
-                let runs = crate::run::run_grid(&scene, &ratios, seeds, Some(ultimate), *caps);
+                let runs = crate::lab::run_grid(&scene, &ratios, seeds, Some(ultimate), *caps);
                 let n_jobs = runs.len();
                 let mut lives = Vec::new();
                 for (sr, s, r) in runs {

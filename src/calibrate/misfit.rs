@@ -9,7 +9,7 @@
 //! it: right-censoring), degradation curves in modulus ratio, combined as
 //! √(w_sn·r_sn² + w_deg·r_deg²).
 
-use crate::io::lab_data::{DegradationCurve, FlexuralCurve, SnPoint};
+use crate::scene::lab_data::{DegradationCurve, FlexuralCurve, SnPoint};
 
 /// Points of the strain grid.
 pub const GRID_POINTS: usize = 40;

@@ -50,7 +50,7 @@ use stage::{SearchOutcome, SearchPlan, SurrogateKind, search};
 
 use crate::ensemble::member_seed;
 use crate::error::{Error, Result};
-use crate::io::scene::Scene;
+use crate::scene::Scene;
 
 /// Seeds of the calibration packings of a stage (never the data's seeds: those are stated
 /// with the data and are small integers; these are SplitMix64 outputs).
@@ -159,7 +159,7 @@ pub struct CalibrationSummary {
     /// Stage 2.
     pub fatigue: Option<StageSummary>,
     /// S–N tests left out of stage 2 as static failures (`static_failure_cycles`).
-    pub sn_static_failures: Vec<crate::io::lab_data::SnPoint>,
+    pub sn_static_failures: Vec<crate::scene::lab_data::SnPoint>,
     /// Test-to-test scatter of the fatigue data at equal stress ratios (stage 2's noise).
     pub fatigue_data_scatter: Option<scatter::FatigueScatter>,
     /// DEM runs of the whole campaign (including ones reused from the run database).
@@ -325,7 +325,7 @@ pub fn run_campaign(
             .collect::<Result<_>>()?;
         let caps = st.life_cap.map(|factor| {
             let max_cycles = match &scene.file.test {
-                crate::io::scene::TestSection::Cyclic(t) => t.max_cycles,
+                crate::scene::TestSection::Cyclic(t) => t.max_cycles,
                 _ => f64::INFINITY,
             };
             misfit::life_caps(&f.sn, &f.degradation, factor, max_cycles)
@@ -438,7 +438,7 @@ fn ultimate(
             .ok_or_else(|| Error::Other("run database: P_ult record without a value".into()));
     }
     let t = Instant::now();
-    let (p, _) = crate::run::ultimate_load(&scene.clone().with_seed(seed))?;
+    let (p, _) = crate::lab::ultimate_load(&scene.clone().with_seed(seed))?;
     db.append(&Evaluation {
         key: k,
         stage: "ultimate_load".into(),

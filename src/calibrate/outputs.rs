@@ -11,9 +11,9 @@ use super::params::{self, Parameter};
 use super::pivot::{ParisPivot, paris_indices};
 use super::stage::SearchOutcome;
 use crate::error::{Error, Result};
-use crate::io::output::write_file_atomic;
-use crate::io::scene::Scene;
+use crate::output::write_file_atomic;
 use crate::report::calibration_svg::{Series, write_convergence_svg, write_xy_svg};
+use crate::scene::Scene;
 
 fn svg_atomic(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = path.with_extension("svg.tmp");
@@ -28,8 +28,8 @@ fn calibrated_scene_text(
     original: &Path,
     out: &Path,
     sets: &[(&[Parameter], &[f64])],
-    fatigue: Option<&crate::io::scene::FatigueSection>,
-    preset: Option<crate::io::fidelity::Preset>,
+    fatigue: Option<&crate::scene::FatigueSection>,
+    preset: Option<crate::scene::preset::Preset>,
     header: &str,
 ) -> Result<String> {
     let scene = Scene::load(original)?;
@@ -199,7 +199,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
 
     if let (Some(f), Some((s2, confirm))) = (&c.fatigue, &run.fatigue) {
         let mut series = vec![];
-        let (fail, runout): (Vec<&crate::io::lab_data::SnPoint>, Vec<_>) =
+        let (fail, runout): (Vec<&crate::scene::lab_data::SnPoint>, Vec<_>) =
             f.sn.iter().partition(|p| !p.runout);
         series.push(Series {
             label: "lab failures".into(),

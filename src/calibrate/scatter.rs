@@ -12,7 +12,7 @@
 //! it is [`super::posterior::noise_scale`]).
 
 use super::misfit::interpolate;
-use crate::io::lab_data::{DegradationCurve, SnPoint};
+use crate::scene::lab_data::{DegradationCurve, SnPoint};
 
 /// Pooled scatter of a fatigue data set; `None` where no stress ratio has two usable tests.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

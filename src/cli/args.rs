@@ -3,7 +3,7 @@
 //! scene loader's own rules, after they are set.
 
 use crate::error::{Error, InputError};
-use crate::io::scene::{Scene, validate_file};
+use crate::scene::{Scene, validate_file};
 
 /// Most worker threads a command accepts (0 = all cores).
 pub const MAX_THREADS: usize = 1024;

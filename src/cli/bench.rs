@@ -13,10 +13,10 @@ use clap::Args;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, InputError};
-use crate::io::output::write_file;
-use crate::io::scene::Scene;
 use crate::lab::four_point::install_rollers;
 use crate::lab::{self, Rig};
+use crate::output::write_file;
+use crate::scene::Scene;
 use crate::solver::grid::pairs_within;
 use crate::solver::{
     BondLaw, DamagePlastic, DamagePlasticFatigue, FatigueParams, Particles, Solver,
@@ -96,7 +96,7 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
         let t = a.threads.first().copied().unwrap_or(1);
         let target = a.discs.first().copied();
         let case = super::with_threads(t, || {
-            let params = scene.cohesive_params();
+            let params = scene.cohesive_params()?;
             if a.fatigue {
                 let fatigue = FatigueParams::seed_paper();
                 child_case_with(

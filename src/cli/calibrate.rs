@@ -12,7 +12,7 @@ use crate::calibrate::direct::{self, direct_nelder_mead};
 use crate::calibrate::outputs::write_outputs;
 use crate::calibrate::{CalibrateOptions, run_campaign};
 use crate::error::{Error, InputError};
-use crate::io::output::write_file_atomic;
+use crate::output::write_file_atomic;
 
 /// Arguments of `cemdem calibrate`.
 #[derive(Debug, Args)]

@@ -11,9 +11,9 @@ use super::args::{self, bad};
 use crate::ensemble::summary::summarise;
 use crate::ensemble::{self, EnsembleSpec, Member, members_csv, run_members, scene_key};
 use crate::error::Error;
-use crate::io::output::{write_file, write_json};
-use crate::io::scene::{Scene, TestSection};
+use crate::output::{write_file, write_json};
 use crate::report::ensemble_svg::{write_degradation_overlay_svg, write_ecdf_svg, write_psn_svg};
+use crate::scene::{Scene, TestSection};
 
 /// Arguments of `cemdem ensemble`.
 #[derive(Debug, Args)]

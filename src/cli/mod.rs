@@ -58,9 +58,9 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Re
 pub fn load_cyclic(
     path: &std::path::Path,
     what: &str,
-) -> Result<crate::io::scene::Scene, crate::error::Error> {
-    let scene = crate::io::scene::Scene::load(path)?;
-    if !matches!(scene.file.test, crate::io::scene::TestSection::Cyclic(_)) {
+) -> Result<crate::scene::Scene, crate::error::Error> {
+    let scene = crate::scene::Scene::load(path)?;
+    if !matches!(scene.file.test, crate::scene::TestSection::Cyclic(_)) {
         return Err(crate::error::InputError {
             file: path.display().to_string(),
             line: None,

@@ -6,11 +6,10 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Error;
-use crate::io::scene::Scene;
-use crate::io::scene::TestSection;
-use crate::run::{
-    run_cyclic_scene, run_monotonic_scene, write_cyclic_outputs, write_monotonic_outputs,
-};
+use crate::lab::{run_cyclic_scene, run_monotonic_scene};
+use crate::output::{write_cyclic_outputs, write_monotonic_outputs};
+use crate::scene::Scene;
+use crate::scene::TestSection;
 
 /// Arguments of `cemdem run`.
 #[derive(Debug, Args)]
@@ -27,8 +26,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Fidelity preset (overrides the scene's `[fidelity] preset` and the settings it fixes).
-    #[arg(long, value_enum)]
-    pub fidelity: Option<crate::io::fidelity::Preset>,
+    #[arg(long, value_parser = crate::scene::Preset::parse)]
+    pub fidelity: Option<crate::scene::Preset>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

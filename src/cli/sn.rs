@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::Error;
-use crate::io::output::{OutputDir, write_file};
-use crate::io::scene::TestSection;
+use crate::lab::run_cyclic_scene;
+use crate::output::{OutputDir, write_file};
 use crate::report::write_sn_svg;
-use crate::run::run_cyclic_scene;
+use crate::scene::TestSection;
 
 /// Arguments of `cemdem sn`.
 #[derive(Debug, Args)]

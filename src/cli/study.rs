@@ -11,12 +11,12 @@ use clap::{Args, ValueEnum};
 use plotters::prelude::*;
 
 use crate::error::Error;
-use crate::io::output::{OutputDir, write_file};
-use crate::io::scene::TestSection;
 use crate::lab::CycleRecord;
+use crate::lab::run_cyclic_scene;
+use crate::output::{OutputDir, write_file};
 use crate::report::error_svg::error_chart;
 use crate::report::plot_err;
-use crate::run::run_cyclic_scene;
+use crate::scene::TestSection;
 use crate::study::MonotonicKnob;
 
 /// Fidelity knobs that can be studied.

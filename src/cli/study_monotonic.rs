@@ -6,10 +6,10 @@ use plotters::prelude::*;
 
 use super::study::StudyArgs;
 use crate::error::{Error, InputError};
-use crate::io::output::{OutputDir, write_file};
-use crate::io::scene::{Scene, TestSection};
+use crate::output::{OutputDir, write_file};
 use crate::report::error_svg::error_chart;
 use crate::report::plot_err;
+use crate::scene::{Scene, TestSection};
 use crate::study::{MonotonicKnob, Outcome, errors, outcome, pareto};
 
 /// The cached reference.

@@ -11,9 +11,9 @@ use rayon::prelude::*;
 use super::args::{self, bad};
 use crate::calibrate::params;
 use crate::error::Error;
-use crate::io::output::write_file_atomic;
-use crate::io::scene::{Scene, TestSection};
-use crate::run::run_monotonic_scene;
+use crate::lab::run_monotonic_scene;
+use crate::output::write_file_atomic;
+use crate::scene::{Scene, TestSection};
 
 /// Arguments of `cemdem twin`.
 #[derive(Debug, Args)]
@@ -64,7 +64,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
         }
         args::scene_rules("--set", s, &scene)?;
     }
-    crate::io::scene::material_params(&scene.file.material)
+    crate::scene::material_params(&scene.file.material)
         .map_err(|why| bad("--set", a.sets.join(","), &why))?;
     scene.file.outputs.cracks_svg = false;
     scene.file.outputs.report_svg = false;
@@ -143,7 +143,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 if a.stress_ratios.is_empty() {
                     return Err(bad("--stress-ratios", "none", "at least one stress ratio for a cyclic scene"));
                 }
-                let runs = crate::run::run_grid(&scene, &a.stress_ratios, &a.seeds, None, None);
+                let runs = crate::lab::run_grid(&scene, &a.stress_ratios, &a.seeds, None, None);
                 let mut sn = head("cyclic four-point bending (S–N)", None);
                 sn.push_str("# Columns after the runout flag are not part of the schema: beam = packing seed.\n");
                 // A run that fails numerically is reported and left out, never hidden.

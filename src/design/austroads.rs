@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use crate::error::InputError;
-use crate::io::lab_data::Table;
+use crate::scene::lab_data::Table;
 
 /// Coefficient of the modulus term (με·MPa^0.804).
 pub const A: f64 = 113_000.0;

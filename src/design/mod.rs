@@ -16,7 +16,7 @@ use polars::prelude::*;
 use polars_io::prelude::*;
 
 use crate::error::{Error, InputError, Result};
-use crate::io::scene::Scene;
+use crate::scene::Scene;
 
 /// Monotonic properties of the material.
 #[derive(Debug, Clone, serde::Serialize)]

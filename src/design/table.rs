@@ -8,7 +8,7 @@ use super::Inputs;
 use super::austroads::{Reliability, allowable_strain, k_strain};
 use super::fits::{fit_strain_form, fit_stress_ratio_form};
 use crate::error::Result;
-use crate::io::output::write_file_atomic;
+use crate::output::write_file_atomic;
 
 /// z of the 10 % lower characteristic value (normal).
 const Z10: f64 = 1.281_551_565_5;

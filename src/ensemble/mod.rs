@@ -18,9 +18,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::io::output::write_file_atomic;
-use crate::io::scene::{Scene, TestSection};
-use crate::run::{run_cyclic_scene, run_monotonic_scene};
+use crate::lab::{run_cyclic_scene, run_monotonic_scene};
+use crate::output::write_file_atomic;
+use crate::scene::{Scene, TestSection};
 
 /// Packing seed of member `k`: a SplitMix64 mix of the base seed and k, so neighbouring members
 /// get unrelated packings and member k's seed does not depend on the ensemble size.

@@ -6,16 +6,26 @@ pub mod four_point;
 pub mod guard;
 pub mod jump;
 pub mod monotonic;
+pub mod picture;
+pub mod pipeline;
 pub mod reduction;
+pub mod snapshot;
+pub mod summary;
 
 pub use cracks::{Crack, CrackMode, cracks};
 pub use cyclic::{CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, JumpLimit, run_cyclic};
 pub use four_point::{Gauges, Rig};
 pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
+pub use picture::BeamPicture;
+pub use pipeline::{
+    CyclicRun, MonotonicRun, run_cyclic_scene, run_grid, run_monotonic_scene, ultimate_load,
+};
 pub use reduction::BeamDims;
+pub use snapshot::Snapshot;
+pub use summary::{CyclicSummary, MonotonicSummary};
 
 use crate::error::{Error, Result, SimFailure};
-use crate::io::scene::{Scene, TestSection};
+use crate::scene::{Scene, TestSection};
 use crate::solver::{BondLaw, Numerics, Particles, Solver};
 use crate::specimen::{SpecimenStats, generate};
 
@@ -96,7 +106,7 @@ pub fn scene_numerics(scene: &Scene) -> Numerics {
 pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
     match &scene.file.test {
         TestSection::Monotonic(t) => MonotonicProgram {
-            roller_speed: t.roller_speed_mm_s * 1e-3,
+            roller_speed: t.roller_speed_mm_s * scene.roller_speed_multiplier() * 1e-3,
             ramp: t.ramp_ms * 1e-3,
             stop_load_ratio: t.stop_load_ratio,
             max_deflection: t.max_deflection_mm * 1e-3,
@@ -109,7 +119,7 @@ pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
             snapshot_last: scene.file.outputs.vtk,
         },
         TestSection::Cyclic(t) => MonotonicProgram {
-            roller_speed: t.ultimate_roller_speed_mm_s * 1e-3,
+            roller_speed: t.ultimate_roller_speed_mm_s * scene.roller_speed_multiplier() * 1e-3,
             ramp: 1e-3,
             stop_load_ratio: 0.9,
             max_deflection: 0.2 * scene.file.specimen.depth_mm * 1e-3,

@@ -73,7 +73,7 @@ pub struct MonotonicResult {
     pub stop_reason: StopReason,
     /// Beam states captured for VTK (empty unless the program asks for them).
     #[serde(skip)]
-    pub snapshots: Vec<crate::io::vtk::Snapshot>,
+    pub snapshots: Vec<super::Snapshot>,
 }
 
 /// Runs the test. `progress` receives the fraction of the deflection budget used.
@@ -112,7 +112,7 @@ pub fn run_monotonic<L: BondLaw>(
         s.step();
         travel += v * dt;
         if prog.snapshot_every > 0 && s.step_count.is_multiple_of(prog.snapshot_every) {
-            snapshots.push(crate::io::vtk::Snapshot::capture(s));
+            snapshots.push(super::Snapshot::capture(s));
         }
         if !s.step_count.is_multiple_of(prog.record_every) {
             if s.step_count > max_steps {
@@ -164,7 +164,7 @@ pub fn run_monotonic<L: BondLaw>(
         }
     }
     if prog.snapshot_last && snapshots.last().is_none_or(|l| l.step != s.step_count) {
-        snapshots.push(crate::io::vtk::Snapshot::capture(s));
+        snapshots.push(super::Snapshot::capture(s));
     }
     let dims = rig.dims();
     let pk = curve.get(peak_index).copied().unwrap_or(CurvePoint {

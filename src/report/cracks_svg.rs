@@ -6,22 +6,7 @@ use plotters::prelude::*;
 
 use super::plot_err;
 use crate::error::Result;
-use crate::lab::{Crack, CrackMode};
-
-/// Discs and rollers to draw (m).
-#[derive(Debug, Clone, Default)]
-pub struct BeamPicture {
-    /// Discs (x, y, r).
-    pub discs: Vec<(f64, f64, f64)>,
-    /// Rollers (x, y, r).
-    pub rollers: Vec<(f64, f64, f64)>,
-    /// Cracked and broken bonds.
-    pub cracks: Vec<Crack>,
-    /// Beam length (m).
-    pub length: f64,
-    /// Beam depth (m).
-    pub depth: f64,
-}
+use crate::lab::{BeamPicture, CrackMode};
 
 /// Writes `cracks.svg`: x and y in mm, discs grey; cracked bonds (D ≥ 0.5) as thin marks and
 /// broken bonds as thick ones, red for tension and blue for shear.

@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::ensemble::member_seed;
 use crate::error::{Error, Result};
-use crate::io::scene::{Scene, TestSection};
-use crate::run::run_monotonic_scene;
+use crate::lab::run_monotonic_scene;
+use crate::scene::{Scene, TestSection};
 
 /// A monotonic fidelity knob.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,7 +105,7 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
         1
     };
     let base = s.file.specimen.seed;
-    let runs: Vec<Result<crate::run::MonotonicRun>> = (0..n)
+    let runs: Vec<Result<crate::lab::MonotonicRun>> = (0..n)
         .into_par_iter()
         .map(|k| {
             let sc = if n > 1 {
@@ -133,7 +133,7 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
         return Err(first_err.unwrap_or_else(|| Error::Other("no runs".into())));
     }
     let runs = ok;
-    let stat = |f: &dyn Fn(&crate::run::MonotonicRun) -> f64| -> (f64, f64) {
+    let stat = |f: &dyn Fn(&crate::lab::MonotonicRun) -> f64| -> (f64, f64) {
         let v: Vec<f64> = runs.iter().map(f).collect();
         let m = v.iter().sum::<f64>() / v.len() as f64;
         if v.len() < 2 {

@@ -1,77 +1,95 @@
-//! The cyclic (fatigue) pipeline.
+//! The test pipelines as single library calls: scene → specimen → rig → test → result (the
+//! summary, the series and what the scene's `[outputs]` ask to keep). Nothing here writes a
+//! file; `crate::output` does.
 
-use std::path::Path;
 use std::time::Instant;
 
-use serde::Serialize;
-
-use super::monotonic::picture;
-use crate::error::{Error, Result};
-use crate::io::output::{OutputDir, write_file, write_json};
-use crate::io::scene::{Scene, TestSection};
-use crate::lab::{
-    self, CyclicEnd, CyclicProgram, CyclicResult, Prepared, cracks, run_cyclic, run_monotonic,
+use super::{
+    self as lab, CyclicEnd, CyclicProgram, CyclicSummary, MonotonicSummary, Prepared, cracks,
+    run_cyclic, run_monotonic,
 };
-use crate::report::cracks_svg::BeamPicture;
-use crate::report::{write_cracks_svg, write_degradation_svg};
-use crate::solver::{DamagePlastic, DamagePlasticFatigue, FatigueParams};
+use super::{BeamPicture, Crack, CyclicResult, MonotonicResult, Snapshot};
+use crate::error::{Error, Result};
+use crate::scene::{Scene, TestSection};
+use crate::solver::{DamagePlastic, DamagePlasticFatigue, FatigueParams, ParallelTasks};
 
-/// `summary.json` of a cyclic run (units in the names).
-#[derive(Debug, Clone, Serialize)]
-pub struct CyclicSummary {
-    /// Scene file.
-    pub scene: String,
-    /// Packing seed.
-    pub seed: u64,
-    /// Cycles to failure (first of modulus drop and collapse), or the count at runout.
-    pub cycles_to_failure: f64,
-    /// True if the beam failed before `max_cycles`.
-    pub failed: bool,
-    /// True if it did not.
-    pub runout: bool,
-    /// `modulus_drop`, `collapse` or `runout`.
-    pub failure_mode: CyclicEnd,
-    /// Cycle at which the modulus reached the failure fraction, if it did.
-    pub cycles_to_modulus_drop: Option<f64>,
-    /// Cycle at which the beam collapsed, if it did.
-    pub cycles_to_collapse: Option<f64>,
-    /// Flexural modulus of the first explicit cycle after warm-up (MPa).
-    pub initial_modulus_mpa: f64,
-    /// Cycle from which no bond tired or yielded any more, if the beam shook down; the test
-    /// then ends as a runout without simulating the identical remaining cycles.
-    pub shakedown_cycle: Option<f64>,
-    /// SR = P_max / P_ult.
-    pub stress_ratio: f64,
-    /// P_ult (N) and where it came from.
-    pub ultimate_load_n: f64,
-    /// `measured_same_packing` or `given`.
-    pub ultimate_load_source: &'static str,
-    /// P_max (N).
-    pub peak_load_n: f64,
-    /// Explicit (simulated) cycles.
-    pub explicit_cycles: usize,
-    /// How many explicit cycles each cap ended (what set the jump after them; `settling`
-    /// and `none` are ΔN = 1): where the cost of a jumping run goes.
-    pub jump_limits: std::collections::BTreeMap<lab::JumpLimit, usize>,
-    /// True if the fatigue extension was on.
-    pub fatigue_enabled: bool,
-    /// Discs.
-    pub particles: usize,
-    /// Bonds.
-    pub bonds: usize,
-    /// Bonds broken at the end.
-    pub broken_bonds: usize,
-    /// Steps of the cyclic test.
-    pub steps: u64,
-    /// Time step (s).
-    pub time_step_s: f64,
-    /// Mass added by selective mass scaling (`mass_floor_diameter_mm`), as a fraction of the
-    /// beam's mass (0 = none).
-    pub added_mass_fraction: f64,
-    /// Worker threads.
-    pub threads: usize,
-    /// Wall-clock time including the P_ult test (s).
-    pub wall_s: f64,
+/// Everything a monotonic run produced.
+#[derive(Debug)]
+pub struct MonotonicRun {
+    /// Scalar summary (what `summary.json` holds).
+    pub summary: MonotonicSummary,
+    /// The test result with its curve.
+    pub result: MonotonicResult,
+    /// Broken bonds, only if the scene asked for the crack picture.
+    pub cracks: Option<Vec<Crack>>,
+    /// Rig geometry.
+    pub rig: lab::Rig,
+    /// The parallel decomposition of the solver's step at the end of the test.
+    pub parallel_tasks: ParallelTasks,
+    /// The beam at the end of the test with its cracks, if the scene asked for the picture.
+    pub picture: Option<BeamPicture>,
+}
+
+/// Runs a monotonic scene on the current rayon pool. `progress` gets the fraction done.
+pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<MonotonicRun> {
+    let start = Instant::now();
+    let law = DamagePlastic {
+        params: scene.cohesive_params()?,
+    };
+    let Prepared {
+        mut solver,
+        rig,
+        gauges,
+        stats,
+        critical_time_step,
+        added_mass_fraction,
+    } = lab::prepare(scene, law)?;
+    let program = lab::monotonic_program(scene);
+    if scene.file.numerics.energy_balance {
+        solver.energy = Some(Default::default());
+    }
+    let result = run_monotonic(&mut solver, &rig, &gauges, &program, progress)?;
+    let want_cracks = scene.file.outputs.cracks_svg;
+    let crack_list = want_cracks.then(|| cracks(&solver));
+    let picture = crack_list
+        .as_ref()
+        .map(|c| BeamPicture::of(&solver, &rig, c.clone()));
+    let peak = result.curve.get(result.peak_index);
+    let summary = MonotonicSummary {
+        scene: scene.path.display().to_string(),
+        seed: scene.file.specimen.seed,
+        flexural_strength_mpa: result.flexural_strength * 1e-6,
+        flexural_modulus_mpa: result.flexural_modulus * 1e-6,
+        strain_at_peak: result.strain_at_peak,
+        peak_load_n: result.peak_load,
+        deflection_at_peak_mm: peak.map_or(0.0, |p| p.deflection * 1e3),
+        particles: stats.particles,
+        bonds: stats.bonds,
+        broken_bonds: solver.broken_bonds(),
+        porosity: stats.porosity,
+        coordination_number: stats.coordination,
+        removed_discs: stats.removed_discs,
+        max_overlap_ratio: stats.max_overlap_ratio,
+        size_classes: stats.classes.clone(),
+        steps: result.steps,
+        time_step_s: solver.numerics.dt,
+        critical_time_step_s: critical_time_step,
+        density_scale: scene.file.numerics.density_scale,
+        added_mass_fraction,
+        kinetic_to_strain_energy_at_peak: result.kinetic_to_strain_at_peak,
+        stop_reason: result.stop_reason,
+        threads: rayon::current_num_threads(),
+        wall_s: start.elapsed().as_secs_f64(),
+        energy_balance: solver.energy_balance(),
+    };
+    Ok(MonotonicRun {
+        parallel_tasks: solver.parallel_tasks(),
+        summary,
+        result,
+        cracks: crack_list,
+        rig,
+        picture,
+    })
 }
 
 /// Everything a cyclic run produced.
@@ -83,11 +101,12 @@ pub struct CyclicRun {
     pub result: CyclicResult,
     /// Rig geometry.
     pub rig: lab::Rig,
-    picture: Option<BeamPicture>,
+    /// The beam at the end of the test with its cracks, if the scene asked for the picture.
+    pub picture: Option<BeamPicture>,
     /// The beam at the end of the test, if the scene asked for VTK output.
-    pub snapshot: Option<crate::io::vtk::Snapshot>,
+    pub snapshot: Option<Snapshot>,
     /// The parallel decomposition of the solver's step at the end of the test.
-    pub parallel_tasks: crate::solver::ParallelTasks,
+    pub parallel_tasks: ParallelTasks,
 }
 
 /// Runs a cyclic scene on the current rayon pool.
@@ -101,7 +120,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         .fatigue
         .as_ref()
         .ok_or_else(|| Error::Other("cyclic scene without [fatigue]".into()))?;
-    let params = scene.cohesive_params();
+    let params = scene.cohesive_params()?;
     // P_ult: given, or the peak of a monotonic test on the same packing (a virtual twin).
     let (p_ult, source, chord) = match t.ultimate_load_n {
         Some(p) => (p, "given", None),
@@ -148,7 +167,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         .file
         .outputs
         .cracks_svg
-        .then(|| picture(&solver, &rig, cracks(&solver)));
+        .then(|| BeamPicture::of(&solver, &rig, cracks(&solver)));
     let summary = CyclicSummary {
         scene: scene.path.display().to_string(),
         seed: scene.file.specimen.seed,
@@ -188,11 +207,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         result,
         rig,
         picture: pic,
-        snapshot: scene
-            .file
-            .outputs
-            .vtk
-            .then(|| crate::io::vtk::Snapshot::capture(&solver)),
+        snapshot: scene.file.outputs.vtk.then(|| Snapshot::capture(&solver)),
     })
 }
 
@@ -235,7 +250,7 @@ pub fn run_grid(
 /// virtual twin), with its load/deflection chord stiffness (N/m). A calibration of fatigue
 /// parameters calls this once per packing and passes the value as `ultimate_load_n`.
 pub fn ultimate_load(scene: &Scene) -> Result<(f64, f64)> {
-    let params = scene.cohesive_params();
+    let params = scene.cohesive_params()?;
     let Prepared {
         mut solver,
         rig,
@@ -251,51 +266,4 @@ pub fn ultimate_load(scene: &Scene) -> Result<(f64, f64)> {
     )?;
     let k = r.flexural_modulus * 108.0 * rig.width * rig.depth.powi(3) / (23.0 * rig.span.powi(3));
     Ok((r.peak_load, k))
-}
-
-/// Writes `summary.json`, `degradation.csv`, `report.svg` and `cracks.svg` (all or nothing).
-pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Result<()> {
-    let dir = OutputDir::create(out)?;
-    write_json(&dir.file("summary.json"), &run.summary)?;
-    let e0 = run.result.initial_modulus;
-    // The schema's four columns, then the jump after each explicit cycle and what set it.
-    let mut csv = String::from(
-        "cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm,jump,jump_limit\n",
-    );
-    for c in &run.result.cycles {
-        csv.push_str(&format!(
-            "{},{:.6e},{:.6e},{:.6e},{},{}\n",
-            c.cycle,
-            c.modulus * 1e-6,
-            c.modulus / e0,
-            c.max_deflection * 1e3,
-            c.jump,
-            c.limit.name()
-        ));
-    }
-    write_file(&dir.file("degradation.csv"), csv.as_bytes())?;
-    let name = scene
-        .path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    if scene.file.outputs.report_svg {
-        let title = format!(
-            "Cyclic four-point bending — {name}, seed {}, SR {:.2}",
-            run.summary.seed, run.summary.stress_ratio
-        );
-        write_degradation_svg(&dir.file("report.svg"), &run.result, &title)?;
-    }
-    if let Some(pic) = &run.picture {
-        let title = format!(
-            "Cracks at the end of the cyclic test — {name}, seed {}, N = {:.0}",
-            run.summary.seed, run.summary.cycles_to_failure
-        );
-        write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
-    }
-    if let Some(snap) = &run.snapshot {
-        crate::io::vtk::write_snapshots(dir.path(), std::slice::from_ref(snap))?;
-    }
-    dir.commit()?;
-    Ok(())
 }

@@ -1,5 +1,6 @@
-//! Output files: `summary.json`, `curve.csv`, and an output directory that appears only when
-//! a run completed (written as `<out>.partial`, renamed at the end).
+//! The writers every output goes through: whole files, atomically replaced files, JSON, and
+//! an output directory that appears only when a run completed (written as `<out>.partial`,
+//! renamed at the end).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -7,81 +8,6 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::lab::{BeamDims, CurvePoint};
-use crate::specimen::SizeClass;
-
-/// `summary.json` of a monotonic run (units in the names).
-#[derive(Debug, Clone, Serialize)]
-pub struct MonotonicSummary {
-    /// Scene file.
-    pub scene: String,
-    /// Packing seed.
-    pub seed: u64,
-    /// Flexural strength (MPa), eq. 14 at the peak load.
-    pub flexural_strength_mpa: f64,
-    /// Flexural modulus (MPa), eq. 16 on the 10–40 % chord of the rising branch.
-    pub flexural_modulus_mpa: f64,
-    /// Flexural strain at the peak (–), eq. 15.
-    pub strain_at_peak: f64,
-    /// Peak load (N) on the beam width.
-    pub peak_load_n: f64,
-    /// Mid-span deflection at the peak (mm).
-    pub deflection_at_peak_mm: f64,
-    /// Discs.
-    pub particles: usize,
-    /// Bonds at the start.
-    pub bonds: usize,
-    /// Bonds broken at the end.
-    pub broken_bonds: usize,
-    /// Achieved 2D porosity.
-    pub porosity: f64,
-    /// Mean coordination number (bonds).
-    pub coordination_number: f64,
-    /// Discs removed after packing because they were not in the largest bonded cluster.
-    pub removed_discs: usize,
-    /// Largest overlap after packing / smaller radius.
-    pub max_overlap_ratio: f64,
-    /// Disc counts by size class.
-    pub size_classes: Vec<SizeClass>,
-    /// Steps taken.
-    pub steps: u64,
-    /// Time step (s).
-    pub time_step_s: f64,
-    /// Critical time step estimate 2/ω_max (s).
-    pub critical_time_step_s: f64,
-    /// Density scaling factor applied (1 = none).
-    pub density_scale: f64,
-    /// Mass added by selective mass scaling (`mass_floor_diameter_mm`), as a fraction of the
-    /// beam's mass (0 = none).
-    pub added_mass_fraction: f64,
-    /// Kinetic / strain energy at the peak (quasi-static if ≪ 1).
-    pub kinetic_to_strain_energy_at_peak: f64,
-    /// Why the test stopped.
-    pub stop_reason: crate::lab::StopReason,
-    /// Worker threads.
-    pub threads: usize,
-    /// Wall-clock time (s).
-    pub wall_s: f64,
-    /// Energy balance at the end of the test, if `numerics.energy_balance` asked for it.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub energy_balance: Option<crate::solver::energy::EnergyBalance>,
-}
-
-/// Writes `curve.csv`: `step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain`.
-pub fn write_curve(path: &Path, curve: &[CurvePoint], dims: &BeamDims) -> Result<()> {
-    let mut s = String::from("step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain\n");
-    for c in curve {
-        s.push_str(&format!(
-            "{},{:.9e},{:.9e},{:.9e},{:.9e}\n",
-            c.step,
-            c.deflection * 1e3,
-            c.load,
-            dims.flexural_stress(c.load) * 1e-6,
-            dims.flexural_strain(c.deflection)
-        ));
-    }
-    write_file(path, s.as_bytes())
-}
 
 /// Writes pretty JSON.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {

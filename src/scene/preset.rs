@@ -3,10 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::scene::{SceneFile, TestSection};
+use super::file::{SceneFile, TestSection};
 
 /// A fidelity preset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
     /// Fast runs for screening and surrogate training.
@@ -60,17 +60,27 @@ impl Preset {
         }
     }
 
-    /// Overwrites the scene's settings with the preset's.
+    /// Overwrites the scene's numerical settings with the preset's. The roller speed stays
+    /// as written: the lab multiplies it by [`PresetSettings::roller_speed_multiplier`] of the
+    /// scene's preset when it builds the loading programme.
     pub fn apply(self, f: &mut SceneFile) {
         let p = self.settings();
         f.numerics.time_step_factor = p.time_step_factor;
         f.numerics.damping = p.damping;
-        match &mut f.test {
-            TestSection::Monotonic(t) => t.roller_speed_mm_s *= p.roller_speed_multiplier,
-            TestSection::Cyclic(t) => {
-                t.ultimate_roller_speed_mm_s *= p.roller_speed_multiplier;
-                t.jump_damage = p.jump_damage;
-            }
+        if let TestSection::Cyclic(t) = &mut f.test {
+            t.jump_damage = p.jump_damage;
+        }
+    }
+
+    /// The preset of a name as written in scene files and on the command line.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "screening" => Ok(Self::Screening),
+            "standard" => Ok(Self::Standard),
+            "reference" => Ok(Self::Reference),
+            _ => Err(format!(
+                "unknown preset `{name}`: screening, standard or reference"
+            )),
         }
     }
 }
@@ -88,14 +98,16 @@ pub struct FidelitySection {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::scene::Scene;
+    use crate::scene::Scene;
     use std::path::Path;
 
+    /// The roller speed the lab will load with (as written, times the preset's factor).
     fn speed(s: &Scene) -> f64 {
-        match &s.file.test {
+        let written = match &s.file.test {
             TestSection::Monotonic(t) => t.roller_speed_mm_s,
             TestSection::Cyclic(t) => t.ultimate_roller_speed_mm_s,
-        }
+        };
+        written * s.roller_speed_multiplier()
     }
 
     #[test]

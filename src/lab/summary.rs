@@ -1,0 +1,122 @@
+//! `summary.json` of a run: the scalar results with units in their names.
+
+use serde::Serialize;
+
+use super::{CyclicEnd, JumpLimit, StopReason};
+use crate::solver::energy::EnergyBalance;
+use crate::specimen::SizeClass;
+
+/// `summary.json` of a monotonic run (units in the names).
+#[derive(Debug, Clone, Serialize)]
+pub struct MonotonicSummary {
+    /// Scene file.
+    pub scene: String,
+    /// Packing seed.
+    pub seed: u64,
+    /// Flexural strength (MPa), eq. 14 at the peak load.
+    pub flexural_strength_mpa: f64,
+    /// Flexural modulus (MPa), eq. 16 on the 10–40 % chord of the rising branch.
+    pub flexural_modulus_mpa: f64,
+    /// Flexural strain at the peak (–), eq. 15.
+    pub strain_at_peak: f64,
+    /// Peak load (N) on the beam width.
+    pub peak_load_n: f64,
+    /// Mid-span deflection at the peak (mm).
+    pub deflection_at_peak_mm: f64,
+    /// Discs.
+    pub particles: usize,
+    /// Bonds at the start.
+    pub bonds: usize,
+    /// Bonds broken at the end.
+    pub broken_bonds: usize,
+    /// Achieved 2D porosity.
+    pub porosity: f64,
+    /// Mean coordination number (bonds).
+    pub coordination_number: f64,
+    /// Discs removed after packing because they were not in the largest bonded cluster.
+    pub removed_discs: usize,
+    /// Largest overlap after packing / smaller radius.
+    pub max_overlap_ratio: f64,
+    /// Disc counts by size class.
+    pub size_classes: Vec<SizeClass>,
+    /// Steps taken.
+    pub steps: u64,
+    /// Time step (s).
+    pub time_step_s: f64,
+    /// Critical time step estimate 2/ω_max (s).
+    pub critical_time_step_s: f64,
+    /// Density scaling factor applied (1 = none).
+    pub density_scale: f64,
+    /// Mass added by selective mass scaling (`mass_floor_diameter_mm`), as a fraction of the
+    /// beam's mass (0 = none).
+    pub added_mass_fraction: f64,
+    /// Kinetic / strain energy at the peak (quasi-static if ≪ 1).
+    pub kinetic_to_strain_energy_at_peak: f64,
+    /// Why the test stopped.
+    pub stop_reason: StopReason,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall-clock time (s).
+    pub wall_s: f64,
+    /// Energy balance at the end of the test, if `numerics.energy_balance` asked for it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy_balance: Option<EnergyBalance>,
+}
+
+/// `summary.json` of a cyclic run (units in the names).
+#[derive(Debug, Clone, Serialize)]
+pub struct CyclicSummary {
+    /// Scene file.
+    pub scene: String,
+    /// Packing seed.
+    pub seed: u64,
+    /// Cycles to failure (first of modulus drop and collapse), or the count at runout.
+    pub cycles_to_failure: f64,
+    /// True if the beam failed before `max_cycles`.
+    pub failed: bool,
+    /// True if it did not.
+    pub runout: bool,
+    /// `modulus_drop`, `collapse` or `runout`.
+    pub failure_mode: CyclicEnd,
+    /// Cycle at which the modulus reached the failure fraction, if it did.
+    pub cycles_to_modulus_drop: Option<f64>,
+    /// Cycle at which the beam collapsed, if it did.
+    pub cycles_to_collapse: Option<f64>,
+    /// Flexural modulus of the first explicit cycle after warm-up (MPa).
+    pub initial_modulus_mpa: f64,
+    /// Cycle from which no bond tired or yielded any more, if the beam shook down; the test
+    /// then ends as a runout without simulating the identical remaining cycles.
+    pub shakedown_cycle: Option<f64>,
+    /// SR = P_max / P_ult.
+    pub stress_ratio: f64,
+    /// P_ult (N) and where it came from.
+    pub ultimate_load_n: f64,
+    /// `measured_same_packing` or `given`.
+    pub ultimate_load_source: &'static str,
+    /// P_max (N).
+    pub peak_load_n: f64,
+    /// Explicit (simulated) cycles.
+    pub explicit_cycles: usize,
+    /// How many explicit cycles each cap ended (what set the jump after them; `settling`
+    /// and `none` are ΔN = 1): where the cost of a jumping run goes.
+    pub jump_limits: std::collections::BTreeMap<JumpLimit, usize>,
+    /// True if the fatigue extension was on.
+    pub fatigue_enabled: bool,
+    /// Discs.
+    pub particles: usize,
+    /// Bonds.
+    pub bonds: usize,
+    /// Bonds broken at the end.
+    pub broken_bonds: usize,
+    /// Steps of the cyclic test.
+    pub steps: u64,
+    /// Time step (s).
+    pub time_step_s: f64,
+    /// Mass added by selective mass scaling (`mass_floor_diameter_mm`), as a fraction of the
+    /// beam's mass (0 = none).
+    pub added_mass_fraction: f64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall-clock time including the P_ult test (s).
+    pub wall_s: f64,
+}

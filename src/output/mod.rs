@@ -1,0 +1,9 @@
+//! Every file the program writes: run outputs, tables, figures, caches and databases, through
+//! one atomic writer and one output-folder type.
+
+pub mod files;
+pub mod run;
+pub mod vtk;
+
+pub use files::{OutputDir, write_file, write_file_atomic, write_json};
+pub use run::{write_cyclic_outputs, write_monotonic_outputs};

@@ -1,0 +1,111 @@
+//! The files of a single run: `summary.json`, `curve.csv` or `degradation.csv`, the figures and
+//! VTK snapshots the scene's `[outputs]` ask for, in an output folder that appears only when
+//! it is complete.
+
+use std::path::Path;
+
+use super::files::{OutputDir, write_file, write_json};
+use crate::error::Result;
+use crate::lab::{BeamDims, CurvePoint, CyclicRun, MonotonicRun};
+use crate::report::{write_cracks_svg, write_degradation_svg, write_stress_strain_svg};
+use crate::scene::Scene;
+
+/// Writes `curve.csv`: `step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain`.
+pub fn write_curve(path: &Path, curve: &[CurvePoint], dims: &BeamDims) -> Result<()> {
+    let mut s = String::from("step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain\n");
+    for c in curve {
+        s.push_str(&format!(
+            "{},{:.9e},{:.9e},{:.9e},{:.9e}\n",
+            c.step,
+            c.deflection * 1e3,
+            c.load,
+            dims.flexural_stress(c.load) * 1e-6,
+            dims.flexural_strain(c.deflection)
+        ));
+    }
+    write_file(path, s.as_bytes())
+}
+
+/// Writes the run's files into `out` (atomically: all or nothing).
+pub fn write_monotonic_outputs(run: &MonotonicRun, scene: &Scene, out: &Path) -> Result<()> {
+    let dir = OutputDir::create(out)?;
+    let dims = run.rig.dims();
+    let o = &scene.file.outputs;
+    write_json(&dir.file("summary.json"), &run.summary)?;
+    if o.curve {
+        write_curve(&dir.file("curve.csv"), &run.result.curve, &dims)?;
+    }
+    let name = scene
+        .path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if o.report_svg {
+        let title = format!(
+            "Monotonic four-point bending — {name}, seed {}",
+            run.summary.seed
+        );
+        write_stress_strain_svg(&dir.file("report.svg"), &run.result, &dims, &title)?;
+    }
+    if o.vtk {
+        super::vtk::write_snapshots(dir.path(), &run.result.snapshots)?;
+    }
+    if let Some(pic) = &run.picture {
+        let title = format!(
+            "Cracks at the end of the test — {name}, seed {}: {} cracked, {} broken bonds",
+            run.summary.seed,
+            pic.cracks.len(),
+            run.summary.broken_bonds
+        );
+        write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
+    }
+    dir.commit()?;
+    Ok(())
+}
+
+/// Writes `summary.json`, `degradation.csv`, `report.svg` and `cracks.svg` (all or nothing).
+pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Result<()> {
+    let dir = OutputDir::create(out)?;
+    write_json(&dir.file("summary.json"), &run.summary)?;
+    let e0 = run.result.initial_modulus;
+    // The schema's four columns, then the jump after each explicit cycle and what set it.
+    let mut csv = String::from(
+        "cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm,jump,jump_limit\n",
+    );
+    for c in &run.result.cycles {
+        csv.push_str(&format!(
+            "{},{:.6e},{:.6e},{:.6e},{},{}\n",
+            c.cycle,
+            c.modulus * 1e-6,
+            c.modulus / e0,
+            c.max_deflection * 1e3,
+            c.jump,
+            c.limit.name()
+        ));
+    }
+    write_file(&dir.file("degradation.csv"), csv.as_bytes())?;
+    let name = scene
+        .path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if scene.file.outputs.report_svg {
+        let title = format!(
+            "Cyclic four-point bending — {name}, seed {}, SR {:.2}",
+            run.summary.seed, run.summary.stress_ratio
+        );
+        write_degradation_svg(&dir.file("report.svg"), &run.result, &title)?;
+    }
+    if let Some(pic) = &run.picture {
+        let title = format!(
+            "Cracks at the end of the cyclic test — {name}, seed {}, N = {:.0}",
+            run.summary.seed, run.summary.cycles_to_failure
+        );
+        write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
+    }
+    if let Some(snap) = &run.snapshot {
+        super::vtk::write_snapshots(dir.path(), std::slice::from_ref(snap))?;
+    }
+    dir.commit()?;
+    Ok(())
+}
