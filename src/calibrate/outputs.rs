@@ -12,7 +12,7 @@ use super::pivot::{ParisPivot, paris_indices};
 use super::stage::SearchOutcome;
 use crate::error::{Error, Result};
 use crate::output::write_file_atomic;
-use crate::report::calibration_svg::{Series, write_convergence_svg, write_xy_svg};
+use crate::report::calibration_svg::Series;
 use crate::scene::Scene;
 
 fn svg_atomic(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
@@ -177,15 +177,17 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     });
     let p = out.join("fit_monotonic.svg");
     svg_atomic(&p, |t| {
-        write_xy_svg(
+        crate::output::write_svg(
             t,
-            &format!(
-                "{}: flexural curves, lab data against the calibrated model",
-                c.file.name
-            ),
-            ("flexural strain (µε)", "flexural stress (MPa)"),
-            (false, false),
-            &series,
+            &crate::report::calibration_svg::xy_svg(
+                &format!(
+                    "{}: flexural curves, lab data against the calibrated model",
+                    c.file.name
+                ),
+                ("flexural strain (µε)", "flexural stress (MPa)"),
+                (false, false),
+                &series,
+            )?,
         )
     })?;
     files.push(p);
@@ -240,15 +242,17 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         }
         let p = out.join("fit_sn.svg");
         svg_atomic(&p, |t| {
-            write_xy_svg(
+            crate::output::write_svg(
                 t,
-                &format!(
-                    "{}: S–N, lab data against the calibrated model",
-                    c.file.name
-                ),
-                ("cycles to failure (log)", "stress ratio"),
-                (true, false),
-                &series,
+                &crate::report::calibration_svg::xy_svg(
+                    &format!(
+                        "{}: S–N, lab data against the calibrated model",
+                        c.file.name
+                    ),
+                    ("cycles to failure (log)", "stress ratio"),
+                    (true, false),
+                    &series,
+                )?,
             )
         })?;
         files.push(p);
@@ -293,15 +297,17 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
             }
             let p = out.join("fit_degradation.svg");
             svg_atomic(&p, |t| {
-                write_xy_svg(
+                crate::output::write_svg(
                     t,
-                    &format!(
-                        "{}: modulus degradation, lab data against the calibrated model",
-                        c.file.name
-                    ),
-                    ("cycle (log)", "modulus ratio E_N / E_1"),
-                    (true, false),
-                    &series,
+                    &crate::report::calibration_svg::xy_svg(
+                        &format!(
+                            "{}: modulus degradation, lab data against the calibrated model",
+                            c.file.name
+                        ),
+                        ("cycle (log)", "modulus ratio E_N / E_1"),
+                        (true, false),
+                        &series,
+                    )?,
                 )
             })?;
             files.push(p);
@@ -403,15 +409,17 @@ fn ridge_figure(
     }
     let p = out.join("ridge_fatigue.svg");
     svg_atomic(&p, |t| {
-        write_xy_svg(
+        crate::output::write_svg(
             t,
-            &format!(
-                "Stage fatigue: Paris C against m (R² of the rate alone {:.2})",
-                v.misfit_r2
-            ),
-            ("Paris m", "Paris C (log)"),
-            (false, true),
-            &series,
+            &crate::report::calibration_svg::xy_svg(
+                &format!(
+                    "Stage fatigue: Paris C against m (R² of the rate alone {:.2})",
+                    v.misfit_r2
+                ),
+                ("Paris m", "Paris C (log)"),
+                (false, true),
+                &series,
+            )?,
         )
     })?;
     Ok(p)
@@ -444,12 +452,14 @@ fn stage_figures(
         .collect();
     let p1 = out.join(format!("convergence_{stage}.svg"));
     svg_atomic(&p1, |t| {
-        write_convergence_svg(
+        crate::output::write_svg(
             t,
-            &format!("Stage {stage}: misfit against DEM runs"),
-            &misfits,
-            target,
-            &[],
+            &crate::report::calibration_svg::convergence_svg(
+                &format!("Stage {stage}: misfit against DEM runs"),
+                &misfits,
+                target,
+                &[],
+            )?,
         )
     })?;
     let series: Vec<Series> = params
@@ -477,12 +487,14 @@ fn stage_figures(
         .collect();
     let p2 = out.join(format!("traces_{stage}.svg"));
     svg_atomic(&p2, |t| {
-        write_xy_svg(
+        crate::output::write_svg(
             t,
-            &format!("Stage {stage}: parameter traces (position within the bounds)"),
-            ("evaluated point", "position within bounds (0–1)"),
-            (false, false),
-            &series,
+            &crate::report::calibration_svg::xy_svg(
+                &format!("Stage {stage}: parameter traces (position within the bounds)"),
+                ("evaluated point", "position within bounds (0–1)"),
+                (false, false),
+                &series,
+            )?,
         )
     })?;
     Ok(vec![p1, p2])

@@ -12,7 +12,6 @@ use crate::ensemble::summary::summarise;
 use crate::ensemble::{self, EnsembleSpec, Member, members_csv, run_members, scene_key};
 use crate::error::Error;
 use crate::output::{write_file, write_json};
-use crate::report::ensemble_svg::{write_degradation_overlay_svg, write_ecdf_svg, write_psn_svg};
 use crate::scene::{Scene, TestSection};
 
 /// Arguments of `cemdem ensemble`.
@@ -109,23 +108,33 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
                 ("flexural_modulus_mpa", "flexural modulus (MPa)"),
                 ("strain_at_peak", "flexural strain at peak (–)"),
             ] {
-                write_ecdf_svg(
+                crate::output::write_svg(
                     &a.out.join(format!("ecdf_{name}.svg")),
-                    &column(name),
-                    desc,
-                    &format!("{} members: {desc}", members.len()),
+                    &crate::report::ensemble_svg::ecdf_svg(
+                        &column(name),
+                        desc,
+                        &format!("{} members: {desc}", members.len()),
+                    )?,
                 )?;
             }
         }
         TestSection::Cyclic(_) => {
-            write_ecdf_svg(
+            crate::output::write_svg(
                 &a.out.join("ecdf_log10_cycles_to_failure.svg"),
-                &column("log10_cycles_to_failure"),
-                "log10 cycles to failure (runouts at their count)",
-                &format!("{} member runs: fatigue life", members.len()),
+                &crate::report::ensemble_svg::ecdf_svg(
+                    &column("log10_cycles_to_failure"),
+                    "log10 cycles to failure (runouts at their count)",
+                    &format!("{} member runs: fatigue life", members.len()),
+                )?,
             )?;
-            write_psn_svg(&a.out.join("psn.svg"), &members, &summary)?;
-            write_degradation_overlay_svg(&a.out.join("degradation_overlay.svg"), &members)?;
+            crate::output::write_svg(
+                &a.out.join("psn.svg"),
+                &crate::report::ensemble_svg::psn_svg(&members, &summary)?,
+            )?;
+            crate::output::write_svg(
+                &a.out.join("degradation_overlay.svg"),
+                &crate::report::ensemble_svg::degradation_overlay_svg(&members)?,
+            )?;
         }
     }
     for g in &summary.groups {

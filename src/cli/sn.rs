@@ -8,7 +8,6 @@ use clap::Args;
 use crate::error::Error;
 use crate::lab::run_cyclic_scene;
 use crate::output::{OutputDir, write_file};
-use crate::report::write_sn_svg;
 use crate::scene::TestSection;
 
 /// Arguments of `cemdem sn`.
@@ -81,10 +80,12 @@ pub fn execute(a: &SnArgs) -> Result<(), Error> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    write_sn_svg(
+    crate::output::write_svg(
         &dir.file("sn.svg"),
-        &points,
-        &format!("S–N curve — {name}, seed {}", scene.file.specimen.seed),
+        &crate::report::sn_svg(
+            &points,
+            &format!("S–N curve — {name}, seed {}", scene.file.specimen.seed),
+        )?,
     )?;
     dir.commit()?;
     crate::report::bundle::write_index(&a.out, "cemdem sn — figures")?;

@@ -92,3 +92,8 @@ impl Drop for OutputDir {
         }
     }
 }
+
+/// Writes a rendered SVG figure.
+pub fn write_svg(path: &Path, svg: &str) -> Result<()> {
+    write_file(path, svg.as_bytes())
+}

@@ -5,5 +5,5 @@ pub mod files;
 pub mod run;
 pub mod vtk;
 
-pub use files::{OutputDir, write_file, write_file_atomic, write_json};
+pub use files::{OutputDir, write_file, write_file_atomic, write_json, write_svg};
 pub use run::{write_cyclic_outputs, write_monotonic_outputs};

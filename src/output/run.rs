@@ -7,7 +7,6 @@ use std::path::Path;
 use super::files::{OutputDir, write_file, write_json};
 use crate::error::Result;
 use crate::lab::{BeamDims, CurvePoint, CyclicRun, MonotonicRun};
-use crate::report::{write_cracks_svg, write_degradation_svg, write_stress_strain_svg};
 use crate::scene::Scene;
 
 /// Writes `curve.csv`: `step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain`.
@@ -45,7 +44,10 @@ pub fn write_monotonic_outputs(run: &MonotonicRun, scene: &Scene, out: &Path) ->
             "Monotonic four-point bending — {name}, seed {}",
             run.summary.seed
         );
-        write_stress_strain_svg(&dir.file("report.svg"), &run.result, &dims, &title)?;
+        crate::output::write_svg(
+            &dir.file("report.svg"),
+            &crate::report::stress_strain_svg(&run.result, &dims, &title)?,
+        )?;
     }
     if o.vtk {
         super::vtk::write_snapshots(dir.path(), &run.result.snapshots)?;
@@ -57,7 +59,10 @@ pub fn write_monotonic_outputs(run: &MonotonicRun, scene: &Scene, out: &Path) ->
             pic.cracks.len(),
             run.summary.broken_bonds
         );
-        write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
+        crate::output::write_svg(
+            &dir.file("cracks.svg"),
+            &crate::report::cracks_svg(pic, &title)?,
+        )?;
     }
     dir.commit()?;
     Ok(())
@@ -94,14 +99,20 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
             "Cyclic four-point bending — {name}, seed {}, SR {:.2}",
             run.summary.seed, run.summary.stress_ratio
         );
-        write_degradation_svg(&dir.file("report.svg"), &run.result, &title)?;
+        crate::output::write_svg(
+            &dir.file("report.svg"),
+            &crate::report::degradation_svg(&run.result, &title)?,
+        )?;
     }
     if let Some(pic) = &run.picture {
         let title = format!(
             "Cracks at the end of the cyclic test — {name}, seed {}, N = {:.0}",
             run.summary.seed, run.summary.cycles_to_failure
         );
-        write_cracks_svg(&dir.file("cracks.svg"), pic, &title)?;
+        crate::output::write_svg(
+            &dir.file("cracks.svg"),
+            &crate::report::cracks_svg(pic, &title)?,
+        )?;
     }
     if let Some(snap) = &run.snapshot {
         super::vtk::write_snapshots(dir.path(), std::slice::from_ref(snap))?;

@@ -1,8 +1,6 @@
 //! Figures of a calibration: data against the calibrated model, misfit against DEM
 //! evaluations, and parameter traces.
 
-use std::path::Path;
-
 use plotters::prelude::*;
 
 use super::plot_err;
@@ -52,144 +50,145 @@ fn tick(v: f64) -> String {
 }
 
 /// An x–y figure of several series, with optional log axes.
-pub fn write_xy_svg(
-    path: &Path,
+pub fn xy_svg(
     title: &str,
     (x_desc, y_desc): (&str, &str),
     (log_x, log_y): (bool, bool),
     series: &[Series],
-) -> Result<()> {
-    let all: Vec<(f64, f64)> = series
-        .iter()
-        .flat_map(|s| s.points.iter().copied())
-        .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .collect();
-    let range = |v: &mut dyn Iterator<Item = f64>, log: bool| {
-        let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-        for x in v {
-            if !log || x > 0.0 {
-                a = a.min(x);
-                b = b.max(x);
-            }
-        }
-        if !a.is_finite() {
-            return (if log { 1.0 } else { 0.0 }, 1.0);
-        }
-        if log {
-            (a / 1.5, b * 1.5)
-        } else {
-            let pad = 0.06 * (b - a).max(1e-12);
-            // Start at zero unless the data sit in a narrow band far from it (stress ratios).
-            let lo = if a > 0.0 && a > 0.3 * b {
-                a - pad
-            } else {
-                (a - pad).min(0.0)
-            };
-            (lo, b + pad)
-        }
-    };
-    let (x0, x1) = range(&mut all.iter().map(|p| p.0), log_x);
-    let (y0, y1) = range(&mut all.iter().map(|p| p.1), log_y);
-    let root = SVGBackend::new(path, (820, 520)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let builder = |root| {
-        let mut b = ChartBuilder::on(root);
-        b.caption(title, ("sans-serif", 18))
-            .margin(16)
-            .x_label_area_size(48)
-            .y_label_area_size(70);
-        b
-    };
-    macro_rules! draw {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| tick(*v))
-                .x_desc(x_desc)
-                .y_desc(y_desc)
-                .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(plot_err)?;
-            for s in series {
-                let c = colour(s.colour);
-                let pts: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|p| (!log_x || p.0 > 0.0) && (!log_y || p.1 > 0.0))
-                    .collect();
-                let drawn = if s.line {
-                    chart
-                        .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                        .map_err(plot_err)?
-                } else {
-                    let style = if s.hollow {
-                        c.stroke_width(2)
-                    } else {
-                        c.filled()
-                    };
-                    chart
-                        .draw_series(pts.into_iter().map(move |p| Circle::new(p, 4, style)))
-                        .map_err(plot_err)?
-                };
-                if !s.label.is_empty() {
-                    let line = s.line;
-                    drawn.label(s.label.clone()).legend(move |(x, y)| {
-                        if line {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                                .into_dyn()
-                        } else {
-                            Circle::new((x + 10, y), 4, c.filled()).into_dyn()
-                        }
-                    });
+) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let all: Vec<(f64, f64)> = series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let range = |v: &mut dyn Iterator<Item = f64>, log: bool| {
+            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+            for x in v {
+                if !log || x > 0.0 {
+                    a = a.min(x);
+                    b = b.max(x);
                 }
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(plot_err)?;
-        }};
+            if !a.is_finite() {
+                return (if log { 1.0 } else { 0.0 }, 1.0);
+            }
+            if log {
+                (a / 1.5, b * 1.5)
+            } else {
+                let pad = 0.06 * (b - a).max(1e-12);
+                // Start at zero unless the data sit in a narrow band far from it (stress ratios).
+                let lo = if a > 0.0 && a > 0.3 * b {
+                    a - pad
+                } else {
+                    (a - pad).min(0.0)
+                };
+                (lo, b + pad)
+            }
+        };
+        let (x0, x1) = range(&mut all.iter().map(|p| p.0), log_x);
+        let (y0, y1) = range(&mut all.iter().map(|p| p.1), log_y);
+        let root = SVGBackend::with_string(&mut svg, (820, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let builder = |root| {
+            let mut b = ChartBuilder::on(root);
+            b.caption(title, ("sans-serif", 18))
+                .margin(16)
+                .x_label_area_size(48)
+                .y_label_area_size(70);
+            b
+        };
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_label_formatter(&|v| tick(*v))
+                    .y_label_formatter(&|v| tick(*v))
+                    .x_desc(x_desc)
+                    .y_desc(y_desc)
+                    .label_style(("sans-serif", 13))
+                    .draw()
+                    .map_err(plot_err)?;
+                for s in series {
+                    let c = colour(s.colour);
+                    let pts: Vec<(f64, f64)> = s
+                        .points
+                        .iter()
+                        .copied()
+                        .filter(|p| (!log_x || p.0 > 0.0) && (!log_y || p.1 > 0.0))
+                        .collect();
+                    let drawn = if s.line {
+                        chart
+                            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                            .map_err(plot_err)?
+                    } else {
+                        let style = if s.hollow {
+                            c.stroke_width(2)
+                        } else {
+                            c.filled()
+                        };
+                        chart
+                            .draw_series(pts.into_iter().map(move |p| Circle::new(p, 4, style)))
+                            .map_err(plot_err)?
+                    };
+                    if !s.label.is_empty() {
+                        let line = s.line;
+                        drawn.label(s.label.clone()).legend(move |(x, y)| {
+                            if line {
+                                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                                    .into_dyn()
+                            } else {
+                                Circle::new((x + 10, y), 4, c.filled()).into_dyn()
+                            }
+                        });
+                    }
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.9))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 13))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(plot_err)?;
+            }};
+        }
+        match (log_x, log_y) {
+            (false, false) => draw!(
+                builder(&root)
+                    .build_cartesian_2d(x0..x1, y0..y1)
+                    .map_err(plot_err)?
+            ),
+            (true, false) => draw!(
+                builder(&root)
+                    .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                    .map_err(plot_err)?
+            ),
+            (false, true) => draw!(
+                builder(&root)
+                    .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                    .map_err(plot_err)?
+            ),
+            (true, true) => draw!(
+                builder(&root)
+                    .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                    .map_err(plot_err)?
+            ),
+        }
+        root.present().map_err(plot_err)?;
     }
-    match (log_x, log_y) {
-        (false, false) => draw!(
-            builder(&root)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(plot_err)?
-        ),
-        (true, false) => draw!(
-            builder(&root)
-                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-                .map_err(plot_err)?
-        ),
-        (false, true) => draw!(
-            builder(&root)
-                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-                .map_err(plot_err)?
-        ),
-        (true, true) => draw!(
-            builder(&root)
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-                .map_err(plot_err)?
-        ),
-    }
-    root.present().map_err(plot_err)?;
-    Ok(())
+    Ok(svg)
 }
 
 /// Misfit against DEM evaluation, with the running best and the target.
-pub fn write_convergence_svg(
-    path: &Path,
+pub fn convergence_svg(
     title: &str,
     misfits: &[(f64, Option<f64>)],
     target: f64,
     extra: &[Series],
-) -> Result<()> {
+) -> Result<String> {
     let pts: Vec<(f64, f64)> = misfits
         .iter()
         .filter_map(|(x, m)| m.map(|m| (*x, m)))
@@ -235,8 +234,7 @@ pub fn write_convergence_svg(
             hollow: s.hollow,
         });
     }
-    write_xy_svg(
-        path,
+    xy_svg(
         title,
         ("DEM runs so far", "misfit (log)"),
         (false, true),

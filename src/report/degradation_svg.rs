@@ -1,7 +1,5 @@
 //! Modulus degradation of a cyclic test: modulus ratio against cycles, linear and log axes.
 
-use std::path::Path;
-
 use plotters::prelude::*;
 
 use super::plot_err;
@@ -9,47 +7,50 @@ use crate::error::Result;
 use crate::lab::CyclicResult;
 
 /// Writes the two-panel degradation figure.
-pub fn write_degradation_svg(path: &Path, r: &CyclicResult, title: &str) -> Result<()> {
-    let e0 = r.initial_modulus;
-    let pts: Vec<(f64, f64)> = r.cycles.iter().map(|c| (c.cycle, c.modulus / e0)).collect();
-    let nmax = pts.iter().map(|p| p.0).fold(1.0, f64::max) * 1.05;
-    let ymax = pts.iter().map(|p| p.1).fold(1.0, f64::max).max(1.1);
-    let root = SVGBackend::new(path, (1100, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
-    let (left, right) = root.split_horizontally(550);
-    // The two panels differ only in the x coordinate type (linear or log), hence a macro.
-    macro_rules! panel {
-        ($area:expr, $caption:expr, $x_range:expr, $x_desc:expr) => {{
-            let mut chart = ChartBuilder::on(&$area)
-                .margin(14)
-                .x_label_area_size(44)
-                .y_label_area_size(56)
-                .caption($caption, ("sans-serif", 15))
-                .build_cartesian_2d($x_range, 0.0..ymax)
-                .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .x_desc($x_desc)
-                .y_desc("flexural modulus / initial (–), seed eq. 16")
-                .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(plot_err)?;
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
-                .map_err(plot_err)?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
-                .map_err(plot_err)?;
-        }};
+pub fn degradation_svg(r: &CyclicResult, title: &str) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let e0 = r.initial_modulus;
+        let pts: Vec<(f64, f64)> = r.cycles.iter().map(|c| (c.cycle, c.modulus / e0)).collect();
+        let nmax = pts.iter().map(|p| p.0).fold(1.0, f64::max) * 1.05;
+        let ymax = pts.iter().map(|p| p.1).fold(1.0, f64::max).max(1.1);
+        let root = SVGBackend::with_string(&mut svg, (1100, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(plot_err)?;
+        let (left, right) = root.split_horizontally(550);
+        // The two panels differ only in the x coordinate type (linear or log), hence a macro.
+        macro_rules! panel {
+            ($area:expr, $caption:expr, $x_range:expr, $x_desc:expr) => {{
+                let mut chart = ChartBuilder::on(&$area)
+                    .margin(14)
+                    .x_label_area_size(44)
+                    .y_label_area_size(56)
+                    .caption($caption, ("sans-serif", 15))
+                    .build_cartesian_2d($x_range, 0.0..ymax)
+                    .map_err(plot_err)?;
+                chart
+                    .configure_mesh()
+                    .x_desc($x_desc)
+                    .y_desc("flexural modulus / initial (–), seed eq. 16")
+                    .label_style(("sans-serif", 13))
+                    .draw()
+                    .map_err(plot_err)?;
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
+                    .map_err(plot_err)?;
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
+                    .map_err(plot_err)?;
+            }};
+        }
+        panel!(left, "linear cycle axis", 0.0..nmax, "cycles N");
+        panel!(
+            right,
+            "log cycle axis",
+            (1.0..nmax.max(10.0)).log_scale(),
+            "cycles N (log)"
+        );
+        root.present().map_err(plot_err)?;
     }
-    panel!(left, "linear cycle axis", 0.0..nmax, "cycles N");
-    panel!(
-        right,
-        "log cycle axis",
-        (1.0..nmax.max(10.0)).log_scale(),
-        "cycles N (log)"
-    );
-    root.present().map_err(plot_err)?;
-    Ok(())
+    Ok(svg)
 }

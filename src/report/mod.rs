@@ -10,10 +10,10 @@ pub mod ensemble_svg;
 pub mod error_svg;
 pub mod sn_svg;
 
-pub use cracks_svg::write_cracks_svg;
-pub use curve_svg::write_stress_strain_svg;
-pub use degradation_svg::write_degradation_svg;
-pub use sn_svg::write_sn_svg;
+pub use cracks_svg::cracks_svg;
+pub use curve_svg::stress_strain_svg;
+pub use degradation_svg::degradation_svg;
+pub use sn_svg::sn_svg;
 
 use crate::error::Error;
 
