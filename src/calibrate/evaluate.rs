@@ -233,9 +233,11 @@ impl StageContext<'_> {
                         Ok(run) => {
                             let e0 = run.result.initial_modulus;
                             lives.push(ModelLife {
-                                stress_ratio: sr,
-                                cycles: run.summary.cycles_to_failure,
-                                runout: run.summary.runout,
+                                life: SnPoint {
+                                    stress_ratio: sr,
+                                    cycles: run.summary.cycles_to_failure,
+                                    runout: run.summary.runout,
+                                },
                                 degradation: run
                                     .result
                                     .cycles
@@ -264,7 +266,7 @@ impl StageContext<'_> {
                 if let Some(b) = r_deg {
                     features.push(("degradation_misfit".to_string(), b));
                 }
-                let curve = lives.iter().map(|l| (l.stress_ratio, l.cycles)).collect();
+                let curve = lives.iter().map(|l| (l.life.stress_ratio, l.life.cycles)).collect();
                 // A point with a failed run at some ratio is not comparable with the others.
                 let misfit = if failures.is_empty() { misfit } else { None };
                 (misfit, features, curve, n_jobs, lives)

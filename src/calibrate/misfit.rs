@@ -173,12 +173,9 @@ pub fn life_caps(
 /// One model result at a stress ratio.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ModelLife {
-    /// Stress ratio.
-    pub stress_ratio: f64,
-    /// Cycles to failure (or cycles reached, if a runout).
-    pub cycles: f64,
-    /// Stopped at the cycle cap without failing.
-    pub runout: bool,
+    /// Stress ratio, cycles to failure (or reached at the cycle cap) and runout.
+    #[serde(flatten)]
+    pub life: SnPoint,
     /// (cycle, modulus ratio) record.
     pub degradation: Vec<(f64, f64)>,
 }
@@ -191,8 +188,8 @@ pub fn sn_misfit(data: &[SnPoint], model: &[ModelLife]) -> Option<f64> {
     for p in data {
         let mut logs: Vec<f64> = model
             .iter()
-            .filter(|m| (m.stress_ratio - p.stress_ratio).abs() < 1e-9)
-            .map(|m| m.cycles.max(1.0).log10())
+            .filter(|m| (m.life.stress_ratio - p.stress_ratio).abs() < 1e-9)
+            .map(|m| m.life.cycles.max(1.0).log10())
             .collect();
         if logs.is_empty() {
             continue;
@@ -225,7 +222,7 @@ pub fn degradation_misfit(data: &[(f64, DegradationCurve)], model: &[ModelLife])
         // Each run's record as (log10 cycle, ratio) columns, built once.
         let runs: Vec<(Vec<f64>, Vec<f64>)> = model
             .iter()
-            .filter(|m| (m.stress_ratio - sr).abs() < 1e-9 && !m.degradation.is_empty())
+            .filter(|m| (m.life.stress_ratio - sr).abs() < 1e-9 && !m.degradation.is_empty())
             .map(|m| {
                 m.degradation
                     .iter()

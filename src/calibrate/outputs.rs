@@ -233,7 +233,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
             if let Some(e) = e {
                 series.push(Series {
                     label: label.into(),
-                    points: e.lives.iter().map(|l| (l.cycles, l.stress_ratio)).collect(),
+                    points: e.lives.iter().map(|l| (l.life.cycles, l.life.stress_ratio)).collect(),
                     colour,
                     line: false,
                     hollow: false,
@@ -274,7 +274,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
                 for (j, l) in confirm
                     .lives
                     .iter()
-                    .filter(|l| (l.stress_ratio - sr).abs() < 1e-9)
+                    .filter(|l| (l.life.stress_ratio - sr).abs() < 1e-9)
                     .enumerate()
                 {
                     series.push(Series {

@@ -116,7 +116,7 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
             pb.finish();
         }
         let files = write_outputs(&run, &campaign, &out)?;
-        crate::report::bundle::write_index(&out, &format!("cemdem calibrate — {}", campaign.file.name))?;
+        crate::output::bundle::write_index(&out, &format!("cemdem calibrate — {}", campaign.file.name))?;
         let s = &run.summary;
         println!(
             "calibrated {}: {} DEM runs ({} reused from the run database), {:.1} s",

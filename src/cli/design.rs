@@ -34,7 +34,7 @@ pub fn execute(a: &DesignArgs) -> Result<(), Error> {
     let t = table::build(&a.material, &inputs, &rf);
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
     let files = table::write(&t, &a.out)?;
-    crate::report::bundle::write_index(&a.out, &format!("cemdem design — {}", a.material))?;
+    crate::output::bundle::write_index(&a.out, &format!("cemdem design — {}", a.material))?;
     for r in &t.rows {
         println!(
             "  {:<58} {:>12.5} {:<10} {}",
@@ -73,7 +73,7 @@ pub fn execute_report(a: &ReportArgs) -> Result<(), Error> {
         .title
         .clone()
         .unwrap_or_else(|| format!("cemdem report — {}", a.dir.display()));
-    let (p, n) = crate::report::bundle::write_index(&a.dir, &title)?;
+    let (p, n) = crate::output::bundle::write_index(&a.dir, &title)?;
     println!("wrote {} ({n} figures)", p.display());
     Ok(())
 }

@@ -159,7 +159,7 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
             }
         }
     }
-    crate::report::bundle::write_index(
+    crate::output::bundle::write_index(
         &a.out,
         &format!("cemdem ensemble — {}", a.scene.display()),
     )?;

@@ -69,7 +69,7 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
         .map_err(Error::Other)??;
         bar.finish_and_clear();
         write_cyclic_outputs(&run, &scene, &a.out)?;
-        crate::report::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
+        crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
         let s = &run.summary;
         println!(
             "{}: N_f = {:.0} ({:?}) at SR {:.2}, P_max {:.1} N; initial modulus {:.0} MPa; {} explicit cycles, \
@@ -94,7 +94,7 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
     .map_err(Error::Other)??;
     bar.finish_and_clear();
     write_monotonic_outputs(&run, &scene, &a.out)?;
-    crate::report::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
+    crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
     let s = &run.summary;
     println!(
         "{}: flexural strength {:.4} MPa, modulus {:.0} MPa, strain at peak {:.1} µε; \

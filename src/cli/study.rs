@@ -257,7 +257,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         &a.scene.display().to_string(),
     )?;
     dir.commit()?;
-    crate::report::bundle::write_index(&a.out, "cemdem study — figures")?;
+    crate::output::bundle::write_index(&a.out, "cemdem study — figures")?;
     Ok(())
 }
 

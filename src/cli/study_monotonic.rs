@@ -157,7 +157,7 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
         r.wall_s,
     )?;
     dir.commit()?;
-    crate::report::bundle::write_index(&a.out, "cemdem study — figures")?;
+    crate::output::bundle::write_index(&a.out, "cemdem study — figures")?;
     Ok(())
 }
 

@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use polars::prelude::*;
 use polars_io::prelude::*;
 
+use crate::scene::lab_data::SnPoint;
+
 use crate::error::{Error, InputError, Result};
 use crate::scene::Scene;
 
@@ -38,12 +40,9 @@ pub struct Monotonic {
 /// One fatigue test.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct FatigueTest {
-    /// Stress ratio.
-    pub stress_ratio: f64,
-    /// Cycles to failure (or reached, if a runout).
-    pub cycles: f64,
-    /// Stopped without failure.
-    pub runout: bool,
+    /// Stress ratio, cycles to failure (or reached, if a runout) and runout.
+    #[serde(flatten)]
+    pub test: SnPoint,
     /// Initial tensile strain amplitude at the peak load (με), if known per test.
     pub strain_micro: Option<f64>,
 }
@@ -158,9 +157,11 @@ fn load_ensemble(d: &Path, inputs: &mut Inputs) -> Result<()> {
     let tests = (0..sr.len())
         .filter(|&i| sr[i].is_finite() && n[i].is_finite())
         .map(|i| FatigueTest {
-            stress_ratio: sr[i],
-            cycles: n[i],
-            runout: runout[i] > 0.5,
+            test: SnPoint {
+                stress_ratio: sr[i],
+                cycles: n[i],
+                runout: runout[i] > 0.5,
+            },
             strain_micro: (e0[i] > 0.0).then(|| peak[i] * span / (w * h * h) / (e0[i] * 1e6) * 1e6),
         })
         .collect::<Vec<_>>();
@@ -219,9 +220,11 @@ fn load_calibration(d: &Path, inputs: &mut Inputs) -> Result<()> {
             .map(|a| {
                 a.iter()
                     .map(|l| FatigueTest {
-                        stress_ratio: l["stress_ratio"].as_f64().unwrap_or(f64::NAN),
-                        cycles: l["cycles"].as_f64().unwrap_or(f64::NAN),
-                        runout: l["runout"].as_bool().unwrap_or(false),
+                        test: SnPoint {
+                            stress_ratio: l["stress_ratio"].as_f64().unwrap_or(f64::NAN),
+                            cycles: l["cycles"].as_f64().unwrap_or(f64::NAN),
+                            runout: l["runout"].as_bool().unwrap_or(false),
+                        },
                         strain_micro: None,
                     })
                     .collect()

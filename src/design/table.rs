@@ -100,7 +100,7 @@ pub fn build(material: &str, inputs: &Inputs, rf: &[Reliability]) -> DesignTable
         );
     }
     if let Some(f) = &inputs.fatigue {
-        let failures: Vec<_> = f.tests.iter().filter(|t| !t.runout).collect();
+        let failures: Vec<_> = f.tests.iter().filter(|t| !t.test.runout).collect();
         let runouts = f.tests.len() - failures.len();
         let src = format!("fit to {} S–N failures of {}", failures.len(), f.source);
         if runouts > 0 {
@@ -110,9 +110,9 @@ pub fn build(material: &str, inputs: &Inputs, rf: &[Reliability]) -> DesignTable
         }
         let sr_pts: Vec<(f64, f64)> = failures
             .iter()
-            .map(|t| (t.stress_ratio, t.cycles))
+            .map(|t| (t.test.stress_ratio, t.test.cycles))
             .collect();
-        let n_max = failures.iter().map(|t| t.cycles).fold(0.0, f64::max);
+        let n_max = failures.iter().map(|t| t.test.cycles).fold(0.0, f64::max);
         if !failures.is_empty() && n_max < 1e5 {
             notes.push(format!(
                 "The values at 10⁵ cycles extrapolate the fitted lines beyond the longest tested \
@@ -148,10 +148,10 @@ pub fn build(material: &str, inputs: &Inputs, rf: &[Reliability]) -> DesignTable
             .iter()
             .filter_map(|t| {
                 let e = t.strain_micro.or_else(|| match (strength, modulus) {
-                    (Some(s), Some(e)) if e > 0.0 => Some(t.stress_ratio * s / e * 1e6),
+                    (Some(s), Some(e)) if e > 0.0 => Some(t.test.stress_ratio * s / e * 1e6),
                     _ => None,
                 })?;
-                Some((e, t.cycles))
+                Some((e, t.test.cycles))
             })
             .collect();
         if let Some(fit) = fit_strain_form(&strain_pts) {

@@ -10,6 +10,7 @@ use super::{
 };
 use super::{BeamPicture, Crack, CyclicResult, MonotonicResult, Snapshot};
 use crate::error::{Error, Result};
+use crate::scene::lab_data::SnPoint;
 use crate::scene::{Scene, TestSection};
 use crate::solver::{DamagePlastic, DamagePlasticFatigue, FatigueParams, ParallelTasks};
 
@@ -266,4 +267,28 @@ pub fn ultimate_load(scene: &Scene) -> Result<(f64, f64)> {
     )?;
     let k = r.flexural_modulus * 108.0 * rig.width * rig.depth.powi(3) / (23.0 * rig.span.powi(3));
     Ok((r.peak_load, k))
+}
+
+/// S–N points of a cyclic scene: one test per stress ratio, in order, on the scene's packing.
+/// `each` is told of every finished test.
+pub fn run_sn(
+    scene: &Scene,
+    ratios: &[f64],
+    each: &mut dyn FnMut(f64, &CyclicSummary),
+) -> Result<Vec<SnPoint>> {
+    let mut points = Vec::with_capacity(ratios.len());
+    for &sr in ratios {
+        let mut sc = scene.clone();
+        if let TestSection::Cyclic(t) = &mut sc.file.test {
+            t.stress_ratio = sr;
+        }
+        let run = run_cyclic_scene(&sc, &mut |_| {})?;
+        each(sr, &run.summary);
+        points.push(SnPoint {
+            stress_ratio: sr,
+            cycles: run.summary.cycles_to_failure,
+            runout: run.summary.runout,
+        });
+    }
+    Ok(points)
 }

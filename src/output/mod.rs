@@ -1,8 +1,10 @@
 //! Every file the program writes: run outputs, tables, figures, caches and databases, through
 //! one atomic writer and one output-folder type.
 
+pub mod bundle;
 pub mod files;
 pub mod run;
+pub mod sn;
 pub mod vtk;
 
 pub use files::{OutputDir, write_file, write_file_atomic, write_json, write_svg};

@@ -1,7 +1,6 @@
 //! SVG figures. They only read results; text uses the generic `sans-serif` family, so any
 //! browser renders it without system fonts being installed.
 
-pub mod bundle;
 pub mod calibration_svg;
 pub mod cracks_svg;
 pub mod curve_svg;

@@ -3,17 +3,17 @@
 use plotters::prelude::*;
 
 use super::plot_err;
-use crate::cli::sn::SnPoint;
+use crate::scene::lab_data::SnPoint;
 use crate::error::Result;
 
 /// Writes `sn.svg`.
 pub fn sn_svg(pts: &[SnPoint], title: &str) -> Result<String> {
     let mut svg = String::new();
     {
-        let nmax = pts.iter().map(|p| p.cycles_to_failure).fold(10.0, f64::max) * 3.0;
+        let nmax = pts.iter().map(|p| p.cycles).fold(10.0, f64::max) * 3.0;
         let nmin = pts
             .iter()
-            .map(|p| p.cycles_to_failure)
+            .map(|p| p.cycles)
             .fold(f64::INFINITY, f64::min)
             .max(1.0)
             / 3.0;
@@ -38,7 +38,7 @@ pub fn sn_svg(pts: &[SnPoint], title: &str) -> Result<String> {
         chart
             .draw_series(pts.iter().filter(|p| !p.runout).map(|p| {
                 Circle::new(
-                    (p.cycles_to_failure.max(1.0), p.stress_ratio),
+                    (p.cycles.max(1.0), p.stress_ratio),
                     6,
                     BLUE.filled(),
                 )
@@ -49,7 +49,7 @@ pub fn sn_svg(pts: &[SnPoint], title: &str) -> Result<String> {
         chart
             .draw_series(pts.iter().filter(|p| p.runout).map(|p| {
                 Circle::new(
-                    (p.cycles_to_failure.max(1.0), p.stress_ratio),
+                    (p.cycles.max(1.0), p.stress_ratio),
                     6,
                     BLUE.stroke_width(2),
                 )

@@ -50,8 +50,8 @@ pub struct DegradationCurve {
     pub ratio: Vec<f64>,
 }
 
-/// One S–N test result.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// One S–N test result: of a lab test, of a model run, or a point of a figure.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SnPoint {
     /// Peak stress / flexural strength.
     pub stress_ratio: f64,

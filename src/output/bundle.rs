@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::output::write_file_atomic;
+use super::files::write_file_atomic;
 
 /// Caption of a figure from its file name.
 pub fn caption(file: &str) -> String {
