@@ -86,9 +86,49 @@ pub enum Error {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// Anything else (plot back-end, serialisation).
-    #[error("{0}")]
-    Other(String),
+    /// A figure could not be drawn (plot back-end).
+    #[error("figure: {0}")]
+    Plot(String),
+    /// A result could not be written or read as JSON.
+    #[error("JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// A scene could not be written as TOML.
+    #[error("TOML: {0}")]
+    Toml(#[from] toml::ser::Error),
+    /// A table could not be built from data files (polars).
+    #[error("{file}: {message}")]
+    Table {
+        /// The data file.
+        file: String,
+        /// What polars reported.
+        message: String,
+    },
+    /// The worker threads could not be started.
+    #[error("cannot start {threads} worker threads: {message}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// What the thread pool reported.
+        message: String,
+    },
+    /// A stored record (run database, cache) is not what this version wrote.
+    #[error("{file}: {message}")]
+    Record {
+        /// The file holding it.
+        file: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A fault of the program itself (a poisoned lock, a call with the wrong kind of
+    /// scene): a bug to report, not something the input can fix.
+    #[error("internal error: {0}")]
+    Internal(String),
+    /// A calibration search cannot go on (too few feasible points for a surrogate).
+    #[error("calibration: {0}")]
+    Search(String),
+    /// A benchmark child process failed.
+    #[error("benchmark: {0}")]
+    Bench(String),
 }
 
 impl Error {
@@ -111,6 +151,12 @@ impl Error {
     /// True for errors caused by user input (exit code 2).
     pub fn is_input(&self) -> bool {
         matches!(self, Error::Input(_))
+    }
+
+    /// An internal fault (a bug): a poisoned lock or a call that breaks the library's
+    /// contract.
+    pub fn internal(what: impl Into<String>) -> Self {
+        Error::Internal(what.into())
     }
 }
 

@@ -2,8 +2,9 @@
 //! shipped files mutated byte by byte, token by token and line by line, and plain random
 //! text — is either accepted or refused with an input error; the parsers never panic.
 //!
-//! Each property runs 10⁵ cases (about 30 s for the four in the test profile); the
-//! `PROPTEST_CASES` environment variable sets another count.
+//! Each property runs 10⁵ cases (about 30 s for the four in the test profile) from a fixed
+//! seed; `PROPTEST_CASES` and `PROPTEST_RNG_SEED` set another count and seed. The case that
+//! first found a panic (an empty modulus column after a duplicated header) is kept below.
 
 use std::path::Path;
 
@@ -111,12 +112,21 @@ fn config() -> ProptestConfig {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(100_000);
+    // A fixed seed: every run tries the same cases, so a failure in CI reproduces locally
+    // (`PROPTEST_RNG_SEED` tries others).
+    let seed = std::env::var("PROPTEST_RNG_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_261_218);
     ProptestConfig {
         cases,
         failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(seed),
         ..ProptestConfig::default()
     }
 }
+
+const DEGRADATION: &str = "cycle,flexural_modulus_mpa\n1,500\n10,480\n100,400\n1000,250\n";
 
 const SCENES: &[&str] = &[
     "data/scenes/quick_monotonic.toml",
@@ -143,7 +153,7 @@ proptest! {
     fn the_lab_data_parsers_never_panic(k in 0..3usize, e in edits()) {
         let (file, text) = [
             ("curve.csv", "# generated\nflexural_strain,flexural_stress_mpa\n0,0\n1e-5,0.01\n2e-5,0.019\n4e-5,0.03\n"),
-            ("deg.csv", "cycle,flexural_modulus_mpa\n1,500\n10,480\n100,400\n1000,250\n"),
+            ("deg.csv", DEGRADATION),
             ("sn.csv", "stress_ratio,cycles_to_failure,runout\n0.85,2589,0\n0.77,1e6,1\n0.9,1251,false\n"),
         ][k];
         let t = mutate(text, &e);
@@ -160,4 +170,16 @@ proptest! {
         let _ = parse_degradation(&t, "x.csv");
         let _ = parse_sn(&t, "x.csv");
     }
+}
+
+/// The first panic the properties found (an index into an empty modulus column), kept as a
+/// fixed case.
+#[test]
+fn the_first_found_panic_stays_fixed() {
+    let edits = [
+        Edit::DuplicateLine(15409890419209010510),
+        Edit::Replace(11414355784682288906, 7, 10),
+    ];
+    let t = mutate(DEGRADATION, &edits);
+    let _ = parse_degradation(&t, "deg.csv");
 }

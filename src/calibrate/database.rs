@@ -183,12 +183,12 @@ impl Database {
     /// Appends an evaluation and syncs the file.
     pub fn append(&self, e: &Evaluation) -> Result<()> {
         self.mark_used(e);
-        let mut line = serde_json::to_string(e).map_err(|e| Error::Other(e.to_string()))?;
+        let mut line = serde_json::to_string(e)?;
         line.push('\n');
         let mut f = self
             .file
             .lock()
-            .map_err(|_| Error::Other("run database lock poisoned".into()))?;
+            .map_err(|_| Error::internal("run database lock poisoned"))?;
         f.write_all(line.as_bytes())
             .and_then(|_| f.sync_data())
             .map_err(|e| Error::io(&self.path, e))

@@ -127,7 +127,7 @@ pub fn direct_nelder_mead(
     }
     let mut out = log
         .into_inner()
-        .map_err(|_| crate::error::Error::Other("direct search lock poisoned".into()))?;
+        .map_err(|_| crate::error::Error::internal("direct search lock poisoned"))?;
     out.points = out.misfits.len();
     out.infeasible = out.dem_runs == 0;
     Ok(out)

@@ -266,7 +266,10 @@ impl StageContext<'_> {
                 if let Some(b) = r_deg {
                     features.push(("degradation_misfit".to_string(), b));
                 }
-                let curve = lives.iter().map(|l| (l.life.stress_ratio, l.life.cycles)).collect();
+                let curve = lives
+                    .iter()
+                    .map(|l| (l.life.stress_ratio, l.life.cycles))
+                    .collect();
                 // A point with a failed run at some ratio is not comparable with the others.
                 let misfit = if failures.is_empty() { misfit } else { None };
                 (misfit, features, curve, n_jobs, lives)

@@ -349,15 +349,19 @@ mod tests {
         let model = |n7: f64| {
             vec![
                 ModelLife {
-                    stress_ratio: 0.8,
-                    cycles: 1e3,
-                    runout: false,
+                    life: SnPoint {
+                        stress_ratio: 0.8,
+                        cycles: 1e3,
+                        runout: false,
+                    },
                     degradation: vec![],
                 },
                 ModelLife {
-                    stress_ratio: 0.7,
-                    cycles: n7,
-                    runout: false,
+                    life: SnPoint {
+                        stress_ratio: 0.7,
+                        cycles: n7,
+                        runout: false,
+                    },
                     degradation: vec![],
                 },
             ]

@@ -435,7 +435,10 @@ fn ultimate(
             .features
             .first()
             .map(|f| f.1)
-            .ok_or_else(|| Error::Other("run database: P_ult record without a value".into()));
+            .ok_or_else(|| Error::Record {
+                file: "evaluations.jsonl".into(),
+                message: "a P_ult record without a value".into(),
+            });
     }
     let t = Instant::now();
     let (p, _) = crate::lab::ultimate_load(&scene.clone().with_seed(seed))?;

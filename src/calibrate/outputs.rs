@@ -52,7 +52,7 @@ fn calibrated_scene_text(
     if preset.is_some() {
         file.fidelity.preset = preset;
     }
-    let body = toml::to_string(&file).map_err(|e| Error::Other(e.to_string()))?;
+    let body = toml::to_string(&file)?;
     Ok(format!("{header}{body}"))
 }
 
@@ -103,8 +103,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         write_file_atomic(&p, text.as_bytes())?;
         files.push(p);
     }
-    let json =
-        serde_json::to_string_pretty(&run.summary).map_err(|e| Error::Other(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&run.summary)?;
     let p = out.join("summary.json");
     write_file_atomic(&p, json.as_bytes())?;
     files.push(p);
@@ -233,7 +232,11 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
             if let Some(e) = e {
                 series.push(Series {
                     label: label.into(),
-                    points: e.lives.iter().map(|l| (l.life.cycles, l.life.stress_ratio)).collect(),
+                    points: e
+                        .lives
+                        .iter()
+                        .map(|l| (l.life.cycles, l.life.stress_ratio))
+                        .collect(),
                     colour,
                     line: false,
                     hollow: false,
@@ -345,9 +348,7 @@ fn ridge_figure(
     v: &ParisPivot,
 ) -> Result<PathBuf> {
     let Some((ic, im)) = paris_indices(params) else {
-        return Err(Error::Other(
-            "ridge figure without paris_c and paris_m".into(),
-        ));
+        return Err(Error::internal("ridge figure without paris_c and paris_m"));
     };
     let (pc, pm) = (&params[ic], &params[im]);
     let cm = |u: &[f64]| (pm.value(u[im]), pc.value(u[ic]));

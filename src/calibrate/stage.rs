@@ -360,7 +360,7 @@ fn near_failure(u: &[f64], failed: &[Vec<f64>]) -> bool {
 
 fn no_surrogate(evals: &[Evaluation]) -> Error {
     let failed = evals.iter().filter(|e| e.misfit.is_none()).count();
-    Error::Other(format!(
+    Error::Search(format!(
         "no surrogate could be fitted: {} of {} points have a misfit, and it needs at least 3 ({failed} points are infeasible or all their DEM runs failed); give more initial points, or widen the bounds away from infeasible or unstable settings",
         evals.len() - failed,
         evals.len()

@@ -109,12 +109,8 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
             } else {
                 child_case_with(a, &scene, DamagePlastic { params }, target, t)
             }
-        })
-        .map_err(Error::Other)??;
-        println!(
-            "{}",
-            serde_json::to_string(&case).map_err(|e| Error::Other(e.to_string()))?
-        );
+        })??;
+        println!("{}", serde_json::to_string(&case)?);
         return Ok(());
     }
     println!(
@@ -194,7 +190,7 @@ fn child_case_with<L: BondLaw>(
 
 /// Runs one case in a child process and parses its JSON line.
 fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case, Error> {
-    let exe = std::env::current_exe().map_err(|e| Error::Other(e.to_string()))?;
+    let exe = std::env::current_exe().map_err(|e| Error::io("the cemdem executable", e))?;
     let mut cmd = Command::new(exe);
     cmd.arg("bench")
         .arg(&a.scene)
@@ -214,9 +210,9 @@ fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case
     }
     let out = cmd
         .output()
-        .map_err(|e| Error::Other(format!("cannot start the benchmark child: {e}")))?;
+        .map_err(|e| Error::Bench(format!("cannot start the benchmark child: {e}")))?;
     if !out.status.success() {
-        return Err(Error::Other(format!(
+        return Err(Error::Bench(format!(
             "benchmark case (threads {threads}, discs {size:?}) failed: {}",
             String::from_utf8_lossy(&out.stderr)
         )));
@@ -224,7 +220,7 @@ fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case
     let text = String::from_utf8_lossy(&out.stdout);
     let line = text.lines().last().unwrap_or_default();
     serde_json::from_str(line)
-        .map_err(|e| Error::Other(format!("unreadable benchmark result {line:?}: {e}")))
+        .map_err(|e| Error::Bench(format!("unreadable benchmark result {line:?}: {e}")))
 }
 
 fn rayon_threads(t: usize) -> usize {

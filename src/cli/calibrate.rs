@@ -116,7 +116,10 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
             pb.finish();
         }
         let files = write_outputs(&run, &campaign, &out)?;
-        crate::output::bundle::write_index(&out, &format!("cemdem calibrate — {}", campaign.file.name))?;
+        crate::output::bundle::write_index(
+            &out,
+            &format!("cemdem calibrate — {}", campaign.file.name),
+        )?;
         let s = &run.summary;
         println!(
             "calibrated {}: {} DEM runs ({} reused from the run database), {:.1} s",
@@ -130,9 +133,16 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                     p.value,
                     p.range95.0,
                     p.range95.1,
-                    if p.identifiable { "" } else { "  NOT IDENTIFIABLE from these data" },
+                    if p.identifiable {
+                        ""
+                    } else {
+                        "  NOT IDENTIFIABLE from these data"
+                    },
                     p.true_value
-                        .map(|t| format!("  (true {t:.4e}, error {:+.1} %)", 100.0 * (p.value - t) / t))
+                        .map(|t| format!(
+                            "  (true {t:.4e}, error {:+.1} %)",
+                            100.0 * (p.value - t) / t
+                        ))
                         .unwrap_or_default()
                 );
             }
@@ -160,7 +170,9 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
             let budget = a.direct_budget.map_or(s.monotonic.points, |b| b as usize);
             let db = Database::open(&out, false)?;
             let show = |v: Option<usize>| {
-                v.map_or(format!("not within {budget} points"), |n| format!("{n} DEM runs"))
+                v.map_or(format!("not within {budget} points"), |n| {
+                    format!("{n} DEM runs")
+                })
             };
             let describe = |d: &direct::DirectOutcome| {
                 if d.infeasible {
@@ -178,7 +190,10 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                 let d = direct_nelder_mead(&campaign, &db, budget, a.target, &start)?;
                 println!(
                     "direct Nelder–Mead from {:?}: best misfit {:.4} in {} DEM runs; target {} after {}",
-                    d.start.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                    d.start
+                        .iter()
+                        .map(|v| (v * 100.0).round() / 100.0)
+                        .collect::<Vec<_>>(),
                     d.best_misfit,
                     d.dem_runs,
                     a.target,
@@ -196,13 +211,12 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                 "surrogate_dem_runs_to_target": s.monotonic.dem_runs_to_target,
                 "starts": runs,
             });
-            let json = serde_json::to_string_pretty(&report).map_err(|e| Error::Other(e.to_string()))?;
+            let json = serde_json::to_string_pretty(&report)?;
             write_file_atomic(&out.join("direct_nelder_mead.json"), json.as_bytes())?;
         }
         for f in files {
             println!("wrote {}", f.display());
         }
         Ok(())
-    })
-    .map_err(Error::Other)?
+    })?
 }

@@ -9,9 +9,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{self, bad};
 use crate::ensemble::summary::summarise;
-use crate::ensemble::{self, EnsembleSpec, Member, members_csv, run_members, scene_key};
+use crate::ensemble::{self, EnsembleSpec, Member, run_members, scene_key};
 use crate::error::Error;
-use crate::output::{write_file, write_json};
+use crate::output::ensemble::{MemberFiles, write_ensemble_outputs};
 use crate::scene::{Scene, TestSection};
 
 /// Arguments of `cemdem ensemble`.
@@ -59,8 +59,8 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
         scene,
         samples: a.samples,
         stress_ratios: a.stress_ratios.clone(),
-        out: a.out.clone(),
     };
+    let store = MemberFiles::create(&a.out)?;
     let total = ensemble::plan(&spec).len() as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -76,17 +76,14 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
         }
         bar.inc(1);
     };
-    let members = super::with_threads(a.threads, || run_members(&spec, key, a.resume, &done))
-        .map_err(Error::Other)??;
+    let members = super::with_threads(a.threads, || {
+        run_members(&spec, key, a.resume, &store, &done)
+    })??;
     bar.finish_and_clear();
     for f in failures.lock().map(|f| f.clone()).unwrap_or_default() {
         eprintln!("warning: {f} (excluded from the statistics)");
     }
 
-    write_file(
-        &a.out.join("ensemble.csv"),
-        members_csv(&members).as_bytes(),
-    )?;
     let mut summary = summarise(
         &members,
         &a.scene.display().to_string(),
@@ -94,49 +91,13 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
         a.samples,
     );
     summary.wall_s = start.elapsed().as_secs_f64();
-    write_json(&a.out.join("summary.json"), &summary)?;
-    let column = |name: &str| -> Vec<f64> {
-        members
-            .iter()
-            .filter_map(|m| m.values.get(name).copied())
-            .collect()
-    };
-    match spec.scene.file.test {
-        TestSection::Monotonic(_) => {
-            for (name, desc) in [
-                ("flexural_strength_mpa", "flexural strength (MPa)"),
-                ("flexural_modulus_mpa", "flexural modulus (MPa)"),
-                ("strain_at_peak", "flexural strain at peak (–)"),
-            ] {
-                crate::output::write_svg(
-                    &a.out.join(format!("ecdf_{name}.svg")),
-                    &crate::report::ensemble_svg::ecdf_svg(
-                        &column(name),
-                        desc,
-                        &format!("{} members: {desc}", members.len()),
-                    )?,
-                )?;
-            }
-        }
-        TestSection::Cyclic(_) => {
-            crate::output::write_svg(
-                &a.out.join("ecdf_log10_cycles_to_failure.svg"),
-                &crate::report::ensemble_svg::ecdf_svg(
-                    &column("log10_cycles_to_failure"),
-                    "log10 cycles to failure (runouts at their count)",
-                    &format!("{} member runs: fatigue life", members.len()),
-                )?,
-            )?;
-            crate::output::write_svg(
-                &a.out.join("psn.svg"),
-                &crate::report::ensemble_svg::psn_svg(&members, &summary)?,
-            )?;
-            crate::output::write_svg(
-                &a.out.join("degradation_overlay.svg"),
-                &crate::report::ensemble_svg::degradation_overlay_svg(&members)?,
-            )?;
-        }
-    }
+    write_ensemble_outputs(
+        &a.out,
+        &spec.scene.file.test,
+        &members,
+        &summary,
+        &format!("cemdem ensemble — {}", a.scene.display()),
+    )?;
     for g in &summary.groups {
         let label = g
             .stress_ratio
@@ -159,10 +120,6 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
             }
         }
     }
-    crate::output::bundle::write_index(
-        &a.out,
-        &format!("cemdem ensemble — {}", a.scene.display()),
-    )?;
     println!(
         "{} member runs in {:.1} s → {}",
         members.len(),

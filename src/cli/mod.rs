@@ -46,11 +46,17 @@ pub enum Command {
 }
 
 /// Runs `f` on a rayon pool of `threads` workers (0 = all cores).
-pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Result<T, String> {
+pub fn with_threads<T: Send>(
+    threads: usize,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, crate::error::Error> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+        .map_err(|e| crate::error::Error::Threads {
+            threads,
+            message: e.to_string(),
+        })?;
     Ok(pool.install(f))
 }
 

@@ -65,8 +65,7 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
         );
         let run = super::with_threads(threads, || {
             run_cyclic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
-        })
-        .map_err(Error::Other)??;
+        })??;
         bar.finish_and_clear();
         write_cyclic_outputs(&run, &scene, &a.out)?;
         crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
@@ -90,8 +89,7 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
     }
     let run = super::with_threads(threads, || {
         run_monotonic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
-    })
-    .map_err(Error::Other)??;
+    })??;
     bar.finish_and_clear();
     write_monotonic_outputs(&run, &scene, &a.out)?;
     crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;

@@ -42,7 +42,6 @@ pub fn execute(a: &SnArgs) -> Result<(), Error> {
                 s.cycles_to_failure, s.failure_mode, s.explicit_cycles, s.wall_s
             )
         })
-    })
-    .map_err(Error::Other)??;
+    })??;
     write_sn_outputs(&points, &scene, &a.out)
 }

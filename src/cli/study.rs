@@ -137,8 +137,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         if let TestSection::Cyclic(t) = &mut sc.file.test {
             t.jump_damage = tol;
         }
-        super::with_threads(a.threads, || run_cyclic_scene(&sc, &mut |_| {}))
-            .map_err(Error::Other)?
+        super::with_threads(a.threads, || run_cyclic_scene(&sc, &mut |_| {}))?
     };
     // The ΔN = 1 reference is expensive: cache it beside the output, keyed by the scene text
     // and the code and model versions.
@@ -169,7 +168,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
                 initial_modulus: run.result.initial_modulus,
                 cycles: run.result.cycles.clone(),
             };
-            let text = serde_json::to_string(&r).map_err(|e| Error::Other(e.to_string()))?;
+            let text = serde_json::to_string(&r)?;
             write_file(&cache, text.as_bytes())?;
             r
         }

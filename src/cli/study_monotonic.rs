@@ -60,10 +60,7 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
     }
     let reference = a.reference.unwrap_or(default_ref);
     let dir = OutputDir::create(&a.out)?;
-    let run = |v: f64| {
-        super::with_threads(a.threads, || outcome(knob, &scene, v, a.samples))
-            .map_err(Error::Other)?
-    };
+    let run = |v: f64| super::with_threads(a.threads, || outcome(knob, &scene, v, a.samples))?;
     let cache = a
         .out
         .with_extension(format!("reference-{}.json", knob.setting_name()));
@@ -90,8 +87,7 @@ pub fn execute(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
             let text = serde_json::to_string(&Cached {
                 key: key.clone(),
                 outcome: o.clone(),
-            })
-            .map_err(|e| Error::Other(e.to_string()))?;
+            })?;
             write_file(&cache, text.as_bytes())?;
             o
         }

@@ -110,7 +110,12 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 let runs: Vec<_> = a
                     .seeds
                     .par_iter()
-                    .map(|&s| (s, run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {})))
+                    .map(|&s| {
+                        (
+                            s,
+                            run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {}),
+                        )
+                    })
                     .collect();
                 for (s, r) in runs {
                     // A packing or run that fails is reported and left out, never hidden.
@@ -132,16 +137,28 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                             continue;
                         }
                         last = e;
-                        t.push_str(&format!("{:.6e},{:.6e}\n", e, (dims.flexural_stress(p.load) * 1e-6).max(0.0)));
+                        t.push_str(&format!(
+                            "{:.6e},{:.6e}\n",
+                            e,
+                            (dims.flexural_stress(p.load) * 1e-6).max(0.0)
+                        ));
                     }
                     let path = a.out.join(format!("beam_{s}.csv"));
                     write_file_atomic(&path, t.as_bytes())?;
-                    println!("wrote {} (strength {:.4} MPa)", path.display(), r.summary.flexural_strength_mpa);
+                    println!(
+                        "wrote {} (strength {:.4} MPa)",
+                        path.display(),
+                        r.summary.flexural_strength_mpa
+                    );
                 }
             }
             TestSection::Cyclic(_) => {
                 if a.stress_ratios.is_empty() {
-                    return Err(bad("--stress-ratios", "none", "at least one stress ratio for a cyclic scene"));
+                    return Err(bad(
+                        "--stress-ratios",
+                        "none",
+                        "at least one stress ratio for a cyclic scene",
+                    ));
                 }
                 let runs = crate::lab::run_grid(&scene, &a.stress_ratios, &a.seeds, None, None);
                 let mut sn = head("cyclic four-point bending (S–N)", None);
@@ -153,7 +170,12 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                         Ok(r) => ok.push((sr, s, r)),
                         Err(e) => {
                             eprintln!("seed {s} at SR {sr}: {e} (left out)");
-                            let first = e.to_string().split(':').next().unwrap_or("failed").to_string();
+                            let first = e
+                                .to_string()
+                                .split(':')
+                                .next()
+                                .unwrap_or("failed")
+                                .to_string();
                             sn.push_str(&format!("# seed {s} at stress ratio {sr}: the DEM run failed ({first}) and is left out\n"));
                         }
                     }
@@ -161,9 +183,16 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 let runs = ok;
                 sn.push_str("stress_ratio,cycles_to_failure,runout,beam\n");
                 for (sr, s, r) in &runs {
-                    sn.push_str(&format!("{sr},{:.0},{},{s}\n", r.summary.cycles_to_failure, u8::from(r.summary.runout)));
+                    sn.push_str(&format!(
+                        "{sr},{:.0},{},{s}\n",
+                        r.summary.cycles_to_failure,
+                        u8::from(r.summary.runout)
+                    ));
                     let e0 = r.result.initial_modulus;
-                    let mut t = head(&format!("modulus degradation at stress ratio {sr}"), Some(*s));
+                    let mut t = head(
+                        &format!("modulus degradation at stress ratio {sr}"),
+                        Some(*s),
+                    );
                     t.push_str("cycle,modulus_ratio\n");
                     let mut last = 0.0;
                     for c in &r.result.cycles {
@@ -173,7 +202,9 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                         last = c.cycle;
                         t.push_str(&format!("{:.0},{:.6}\n", c.cycle, c.modulus / e0));
                     }
-                    let path = a.out.join(format!("degradation_sr{:03.0}_{s}.csv", sr * 100.0));
+                    let path = a
+                        .out
+                        .join(format!("degradation_sr{:03.0}_{s}.csv", sr * 100.0));
                     write_file_atomic(&path, t.as_bytes())?;
                 }
                 let path = a.out.join("sn.csv");
@@ -182,6 +213,5 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
             }
         }
         Ok(())
-    })
-    .map_err(Error::Other)?
+    })?
 }

@@ -78,7 +78,10 @@ fn bad(dir: &Path, what: &str) -> Error {
 
 fn read_json(path: &Path) -> Result<serde_json::Value> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    serde_json::from_str(&text).map_err(|e| Error::Other(format!("{}: {e}", path.display())))
+    serde_json::from_str(&text).map_err(|e| Error::Record {
+        file: path.display().to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// Reads every input folder into one set of inputs (later folders fill what earlier ones
@@ -135,15 +138,24 @@ fn load_ensemble(d: &Path, inputs: &mut Inputs) -> Result<()> {
         .with_infer_schema_length(Some(0))
         .try_into_reader_with_file_path(Some(path.clone()))
         .and_then(|r| r.finish())
-        .map_err(|e| Error::Other(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Error::Table {
+            file: path.display().to_string(),
+            message: e.to_string(),
+        })?;
     let col = |name: &str| -> Result<Vec<f64>> {
         let c = df
             .column(name)
             .and_then(|c| c.cast(&DataType::Float64))
-            .map_err(|e| Error::Other(format!("{}: column {name}: {e}", path.display())))?;
+            .map_err(|e| Error::Table {
+                file: path.display().to_string(),
+                message: format!("column {name}: {e}"),
+            })?;
         let ca = c
             .f64()
-            .map_err(|e| Error::Other(format!("{}: column {name}: {e}", path.display())))?
+            .map_err(|e| Error::Table {
+                file: path.display().to_string(),
+                message: format!("column {name}: {e}"),
+            })?
             .clone();
         Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
     };

@@ -2,9 +2,9 @@
 //!
 //! Member k of an ensemble packs its specimen with seed `member_seed(base, k)` and runs the
 //! scene's test; a cyclic ensemble over several stress ratios runs every member at every ratio.
-//! Members are independent rayon tasks. Each finished member is written atomically to
-//! `members/<key>.json` as it finishes, so a killed ensemble resumes with only the missing
-//! members recomputed, and the tables are assembled from the member files in key order: the
+//! Members are independent rayon tasks. Each finished member is handed to a [`MemberStore`] as
+//! it finishes (the output layer keeps one file per member), so a killed ensemble resumes with
+//! only the missing members recomputed, and the tables are assembled in plan order: the
 //! results do not depend on the thread count or on the order members finished in.
 
 pub mod psn;
@@ -12,14 +12,12 @@ pub mod stats;
 pub mod summary;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::lab::{run_cyclic_scene, run_monotonic_scene};
-use crate::output::write_file_atomic;
 use crate::scene::{Scene, TestSection};
 
 /// Packing seed of member `k`: a SplitMix64 mix of the base seed and k, so neighbouring members
@@ -63,8 +61,14 @@ pub struct EnsembleSpec {
     pub samples: usize,
     /// Stress ratios of a cyclic ensemble (empty: the scene's own).
     pub stress_ratios: Vec<f64>,
-    /// Output directory.
-    pub out: PathBuf,
+}
+
+/// Where finished members are kept, so that an interrupted ensemble can resume.
+pub trait MemberStore: Sync {
+    /// The stored member run (index, stress ratio), if there is one.
+    fn load(&self, index: usize, stress_ratio: Option<f64>) -> Option<Member>;
+    /// Keeps a finished member (whole or not at all).
+    fn save(&self, m: &Member) -> Result<()>;
 }
 
 /// The member runs of an ensemble: (index, stress ratio) in a fixed order.
@@ -83,15 +87,6 @@ pub fn plan(spec: &EnsembleSpec) -> Vec<(usize, Option<f64>)> {
     v
 }
 
-/// File of one member run.
-pub fn member_path(out: &Path, index: usize, sr: Option<f64>) -> PathBuf {
-    let name = match sr {
-        Some(sr) => format!("{index:04}_sr{:.4}.json", sr),
-        None => format!("{index:04}.json"),
-    };
-    out.join("members").join(name)
-}
-
 /// FNV-1a fingerprint of the scene text and the model revision (stable across runs and
 /// platforms).
 pub fn scene_key(text: &str) -> u64 {
@@ -104,39 +99,32 @@ pub fn scene_key(text: &str) -> u64 {
         })
 }
 
-/// Runs the missing members of an ensemble (all of them unless `resume`), in parallel, writing
-/// each as it finishes; `done` is called after each member. Returns every member in plan order.
+/// Runs the missing members of an ensemble (all of them unless `resume`), in parallel, saving
+/// each in `store` as it finishes; `done` is called after each member. Returns every member
+/// in plan order. A stored member of another scene (`key`) is run again.
 pub fn run_members(
     spec: &EnsembleSpec,
     key: u64,
     resume: bool,
+    store: &dyn MemberStore,
     done: &(dyn Fn(&Member) + Sync),
 ) -> Result<Vec<Member>> {
-    std::fs::create_dir_all(spec.out.join("members"))
-        .map_err(|e| Error::Other(format!("cannot create {}: {e}", spec.out.display())))?;
     let runs = plan(spec);
     let base = spec.scene.file.specimen.seed;
     let members: Vec<Result<Member>> = runs
         .par_iter()
         .map(|&(k, sr)| {
-            let path = member_path(&spec.out, k, sr);
-            if resume && let Some(m) = read_member(&path).filter(|m| m.scene_key == key) {
+            if resume && let Some(m) = store.load(k, sr).filter(|m| m.scene_key == key) {
                 done(&m);
                 return Ok(m);
             }
             let m = run_member(&spec.scene, key, k, member_seed(base, k), sr);
-            let text = serde_json::to_string_pretty(&m).map_err(|e| Error::Other(e.to_string()))?;
-            write_file_atomic(&path, text.as_bytes())?;
+            store.save(&m)?;
             done(&m);
             Ok(m)
         })
         .collect();
     members.into_iter().collect()
-}
-
-fn read_member(path: &Path) -> Option<Member> {
-    let text = std::fs::read_to_string(path).ok()?;
-    serde_json::from_str(&text).ok()
 }
 
 /// Runs one member; a failed run is recorded, not fatal.

@@ -18,8 +18,7 @@ pub use four_point::{Gauges, Rig};
 pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
 pub use picture::BeamPicture;
 pub use pipeline::{
-    CyclicRun, MonotonicRun, run_cyclic_scene, run_grid, run_monotonic_scene, run_sn,
-    ultimate_load,
+    CyclicRun, MonotonicRun, run_cyclic_scene, run_grid, run_monotonic_scene, run_sn, ultimate_load,
 };
 pub use reduction::BeamDims;
 pub use snapshot::Snapshot;

@@ -114,13 +114,13 @@ pub struct CyclicRun {
 pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<CyclicRun> {
     let start = Instant::now();
     let TestSection::Cyclic(t) = &scene.file.test else {
-        return Err(Error::Other("run_cyclic_scene needs a cyclic scene".into()));
+        return Err(Error::internal("run_cyclic_scene needs a cyclic scene"));
     };
     let fs = scene
         .file
         .fatigue
         .as_ref()
-        .ok_or_else(|| Error::Other("cyclic scene without [fatigue]".into()))?;
+        .ok_or_else(|| Error::internal("a cyclic scene without [fatigue] passed validation"))?;
     let params = scene.cohesive_params()?;
     // P_ult: given, or the peak of a monotonic test on the same packing (a virtual twin).
     let (p_ult, source, chord) = match t.ultimate_load_n {

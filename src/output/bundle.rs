@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
 use super::files::write_file_atomic;
+use crate::error::{Error, Result};
 
 /// Caption of a figure from its file name.
 pub fn caption(file: &str) -> String {

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 
 /// Writes pretty JSON.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Other(e.to_string()))?;
+    let text = serde_json::to_string_pretty(value)?;
     write_file(path, text.as_bytes())
 }
 

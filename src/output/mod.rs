@@ -2,6 +2,7 @@
 //! one atomic writer and one output-folder type.
 
 pub mod bundle;
+pub mod ensemble;
 pub mod files;
 pub mod run;
 pub mod sn;

@@ -18,5 +18,5 @@ use crate::error::Error;
 
 /// Converts a plotters error to the library error (used by every figure writer).
 pub fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
-    Error::Other(format!("plot: {e:?}"))
+    Error::Plot(format!("{e:?}"))
 }

@@ -3,8 +3,8 @@
 use plotters::prelude::*;
 
 use super::plot_err;
-use crate::scene::lab_data::SnPoint;
 use crate::error::Result;
+use crate::scene::lab_data::SnPoint;
 
 /// Writes `sn.svg`.
 pub fn sn_svg(pts: &[SnPoint], title: &str) -> Result<String> {
@@ -36,24 +36,20 @@ pub fn sn_svg(pts: &[SnPoint], title: &str) -> Result<String> {
             .draw()
             .map_err(plot_err)?;
         chart
-            .draw_series(pts.iter().filter(|p| !p.runout).map(|p| {
-                Circle::new(
-                    (p.cycles.max(1.0), p.stress_ratio),
-                    6,
-                    BLUE.filled(),
-                )
-            }))
+            .draw_series(
+                pts.iter()
+                    .filter(|p| !p.runout)
+                    .map(|p| Circle::new((p.cycles.max(1.0), p.stress_ratio), 6, BLUE.filled())),
+            )
             .map_err(plot_err)?
             .label("failure")
             .legend(|(x, y)| Circle::new((x + 10, y), 6, BLUE.filled()));
         chart
-            .draw_series(pts.iter().filter(|p| p.runout).map(|p| {
-                Circle::new(
-                    (p.cycles.max(1.0), p.stress_ratio),
-                    6,
-                    BLUE.stroke_width(2),
-                )
-            }))
+            .draw_series(
+                pts.iter().filter(|p| p.runout).map(|p| {
+                    Circle::new((p.cycles.max(1.0), p.stress_ratio), 6, BLUE.stroke_width(2))
+                }),
+            )
             .map_err(plot_err)?
             .label("runout")
             .legend(|(x, y)| Circle::new((x + 10, y), 6, BLUE.stroke_width(2)));

@@ -129,6 +129,14 @@ impl Table {
                     "well-formed comma-separated rows",
                 )
             })?;
+        if frame.height() == 0 || frame.height() > lines.len() {
+            return Err(err(
+                None,
+                "rows",
+                format!("{} parsed from {} lines", frame.height(), lines.len()),
+                "a header line and one data row per line",
+            ));
+        }
         Ok(Self { file, frame, lines })
     }
 
@@ -332,7 +340,7 @@ fn degradation(t: Table) -> Result<DegradationCurve, InputError> {
         r
     } else if t.has("flexural_modulus_mpa") {
         let m = t.numbers("flexural_modulus_mpa", COLS)?;
-        let first = m[0];
+        let first = m.first().copied().unwrap_or(0.0);
         if first <= 0.0 {
             return Err(InputError {
                 file: t.file.clone(),

@@ -130,7 +130,7 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
         }
     }
     if ok.is_empty() {
-        return Err(first_err.unwrap_or_else(|| Error::Other("no runs".into())));
+        return Err(first_err.unwrap_or_else(|| Error::internal("a study setting with no runs")));
     }
     let runs = ok;
     let stat = |f: &dyn Fn(&crate::lab::MonotonicRun) -> f64| -> (f64, f64) {
@@ -142,7 +142,9 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
         let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
         (m, (var / v.len() as f64).sqrt())
     };
-    let first = runs.first().ok_or_else(|| Error::Other("no runs".into()))?;
+    let first = runs
+        .first()
+        .ok_or_else(|| Error::internal("a study setting with no runs"))?;
     let dims = first.rig.dims();
     Ok(Outcome {
         setting: v,
