@@ -19,6 +19,7 @@ pub mod cli;
 pub mod design;
 pub mod ensemble;
 pub mod error;
+pub mod fingerprint;
 pub mod lab;
 pub mod output;
 pub mod report;

@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use serde::Serialize;
 
 use super::campaign::Campaign;
-use super::database::{Database, Purpose};
+use super::database::{Purpose, RunStore};
 use super::evaluate::{StageContext, StageData};
 use super::misfit::MonotonicTarget;
 use super::nm::minimise;
@@ -57,7 +57,7 @@ pub fn starts(c: &Campaign, n: usize) -> Vec<Vec<f64>> {
 /// evaluated.
 pub fn direct_nelder_mead(
     c: &Campaign,
-    db: &Database,
+    db: &dyn RunStore,
     budget: usize,
     target: f64,
     start: &[f64],

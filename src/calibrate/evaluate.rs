@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::database::{Database, Evaluation, Purpose, key};
+use super::database::{Evaluation, Purpose, RunStore, key};
 use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, mean_curve, sn_misfit};
 use super::params::{Parameter, apply};
 use crate::error::{Error, InputError, Result};
@@ -26,7 +26,7 @@ pub struct StageContext<'a> {
     /// Fidelity label for the records.
     pub fidelity: String,
     /// Run database.
-    pub db: &'a Database,
+    pub db: &'a dyn RunStore,
     /// Stage-specific data.
     pub data: StageData<'a>,
 }
@@ -127,7 +127,7 @@ impl StageContext<'_> {
             // against these data.
             return match &e.data {
                 Some(d) if d != data => Err(Error::Input(InputError {
-                    file: self.db.path().display().to_string(),
+                    file: self.db.name(),
                     line: None,
                     field: format!("stage {} point {}", self.stage, e.key),
                     value: format!("run against other lab data (data fingerprint {d}, now {data})"),

@@ -26,21 +26,19 @@ pub mod infill;
 pub mod misfit;
 pub mod multifidelity;
 pub mod nm;
-pub mod outputs;
 pub mod params;
 pub mod pivot;
 pub mod posterior;
 pub mod scatter;
 pub mod stage;
 
-use std::path::Path;
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use campaign::Campaign;
-use database::{Database, Evaluation, Purpose, key};
+use database::{Evaluation, Purpose, RunStore, key};
 use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
@@ -199,8 +197,6 @@ pub struct CalibrationRun {
 /// Options of [`run_campaign`].
 #[derive(Debug, Clone, Default)]
 pub struct CalibrateOptions {
-    /// Discard an existing run database (moved to `evaluations.jsonl.old`).
-    pub fresh: bool,
     /// Target misfits (stage 1, stage 2) for the evaluations-to-target count.
     pub targets: (f64, f64),
 }
@@ -211,15 +207,23 @@ pub(crate) fn fidelity_label(c: &Campaign) -> String {
         .map_or("scene".into(), |p| format!("{p:?}").to_lowercase())
 }
 
-/// Runs a campaign into `out` (the run database lives there). `progress(stage, done, total)`.
+/// What a campaign reports while it runs (the command line shows it; the library prints
+/// nothing).
+pub trait CampaignObserver: Sync {
+    /// `done` of `total` points of `stage` are evaluated.
+    fn progress(&self, stage: &str, done: usize, total: usize);
+    /// A note on the campaign: data left out, or a setting whose results need care.
+    fn note(&self, text: &str);
+}
+
+/// Runs a campaign, keeping every DEM evaluation in `db` (and reusing those it holds).
 pub fn run_campaign(
     c: &Campaign,
-    out: &Path,
+    db: &dyn RunStore,
     opts: &CalibrateOptions,
-    progress: &(dyn Fn(&str, usize, usize) + Sync),
+    observer: &dyn CampaignObserver,
 ) -> Result<CalibrationRun> {
     let start = Instant::now();
-    let db = Database::open(out, opts.fresh)?;
     let fidelity = fidelity_label(c);
     let m = &c.file.monotonic;
     let d1 = m.parameters.len();
@@ -231,7 +235,7 @@ pub fn run_campaign(
         scene: &c.monotonic_scene,
         params: &m.parameters,
         fidelity: fidelity.clone(),
-        db: &db,
+        db,
         data: StageData::Monotonic(&target),
     };
     let plan = SearchPlan {
@@ -256,7 +260,7 @@ pub fn run_campaign(
             ctx.evaluate(pts, s, purpose)
         },
         &|u| ctx.feasible(u).is_ok(),
-        &|done, total| progress("stage 1 (monotonic)", done, total),
+        &|done, total| observer.progress("stage 1 (monotonic)", done, total),
     )?;
     let fresh = confirmation_seeds(c.file.seed, 1, m.confirm_specimens);
     let confirm1 = ctx
@@ -295,19 +299,19 @@ pub fn run_campaign(
         }
         let seeds2 = calibration_seeds(c.file.seed, 2, st.specimens);
         for t in &f.static_failures {
-            eprintln!(
-                "note: {}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
+            observer.note(&format!(
+                "{}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
                 c.path.display(),
                 t.stress_ratio,
                 t.cycles,
                 st.static_failure_cycles
-            );
+            ));
         }
         if st.specimens == 1 {
-            eprintln!(
-                "note: {}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): the fit follows that packing's own lives, and its ranges are wide (README, \"The shipped campaign\")",
+            observer.note(&format!(
+                "{}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): the fit follows that packing's own lives, and its ranges are wide (docs/calibration.md)",
                 c.path.display()
-            );
+            ));
         }
         let fresh2 = confirmation_seeds(c.file.seed, 2, st.confirm_specimens);
         let all_seeds: Vec<u64> = seeds2.iter().chain(&fresh2).copied().collect();
@@ -321,7 +325,7 @@ pub fn run_campaign(
         );
         let ult: Vec<(u64, f64)> = all_seeds
             .par_iter()
-            .map(|&s| ultimate(&db, &scene, s, &fidelity, &material).map(|p| (s, p)))
+            .map(|&s| ultimate(db, &scene, s, &fidelity, &material).map(|p| (s, p)))
             .collect::<Result<_>>()?;
         let caps = st.life_cap.map(|factor| {
             let max_cycles = match &scene.file.test {
@@ -335,7 +339,7 @@ pub fn run_campaign(
             scene: &scene,
             params: &st.parameters,
             fidelity: fidelity.clone(),
-            db: &db,
+            db,
             data: StageData::Fatigue {
                 sn: &f.sn,
                 degradation: &f.degradation,
@@ -357,7 +361,7 @@ pub fn run_campaign(
             &SurrogateKind::LogMisfit,
             &|pts, purpose| ctx2.evaluate(pts, &seeds2, purpose),
             &|u| ctx2.feasible(u).is_ok(),
-            &|done, total| progress("stage 2 (fatigue)", done, total),
+            &|done, total| observer.progress("stage 2 (fatigue)", done, total),
         )?;
         let confirm2 = ctx2
             .evaluate(std::slice::from_ref(&s2.optimum), &fresh2, Purpose::Confirm)?
@@ -387,7 +391,7 @@ pub fn run_campaign(
         fatigue = Some((s2, confirm2));
     }
     let dem_evaluations = sum1.dem_runs + sum2.as_ref().map_or(0, |s| s.dem_runs);
-    let reused: usize = db.reused.load(std::sync::atomic::Ordering::Relaxed);
+    let reused = db.reused_runs();
     let mut q2 = vec![("monotonic".to_string(), sum1.surrogate_q2)];
     if let Some(s) = &sum2 {
         q2.push(("fatigue".into(), s.surrogate_q2));
@@ -423,7 +427,7 @@ pub fn run_campaign(
 
 /// P_ult of one packing of the stage-2 scene, from the database or a monotonic DEM run.
 fn ultimate(
-    db: &Database,
+    db: &dyn RunStore,
     scene: &Scene,
     seed: u64,
     fidelity: &str,

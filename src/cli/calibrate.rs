@@ -7,12 +7,11 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::calibrate::campaign::Campaign;
-use crate::calibrate::database::Database;
 use crate::calibrate::direct::{self, direct_nelder_mead};
-use crate::calibrate::outputs::write_outputs;
-use crate::calibrate::{CalibrateOptions, run_campaign};
+use crate::calibrate::{CalibrateOptions, CampaignObserver, run_campaign};
 use crate::error::{Error, InputError};
-use crate::output::write_file_atomic;
+use crate::output::calibration::{write_direct_report, write_outputs};
+use crate::output::run_database::RunDatabase;
 
 /// Arguments of `cemdem calibrate`.
 #[derive(Debug, Args)]
@@ -51,6 +50,54 @@ pub struct CalibrateArgs {
     pub direct_budget: Option<u64>,
 }
 
+/// One progress bar per stage, and notes printed above them.
+#[derive(Default)]
+struct Bars(Mutex<Option<(String, ProgressBar)>>);
+
+impl Bars {
+    fn finish(&self) {
+        if let Ok(mut b) = self.0.lock()
+            && let Some((_, pb)) = b.take()
+        {
+            pb.finish();
+        }
+    }
+}
+
+impl CampaignObserver for Bars {
+    fn progress(&self, stage: &str, done: usize, total: usize) {
+        let Ok(mut b) = self.0.lock() else { return };
+        if b.as_ref().is_none_or(|(s, _)| s != stage) {
+            if let Some((_, old)) = b.take() {
+                old.finish();
+            }
+            let pb = ProgressBar::new(total as u64);
+            pb.set_style(
+                ProgressStyle::with_template("{msg:22} [{bar:30}] {pos}/{len} points, ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            pb.set_message(stage.to_string());
+            *b = Some((stage.to_string(), pb));
+        }
+        if let Some((_, pb)) = b.as_ref() {
+            pb.set_length(total as u64);
+            pb.set_position(done as u64);
+        }
+    }
+
+    fn note(&self, text: &str) {
+        match self
+            .0
+            .lock()
+            .ok()
+            .and_then(|b| b.as_ref().map(|(_, pb)| pb.clone()))
+        {
+            Some(pb) => pb.println(format!("note: {text}")),
+            None => eprintln!("note: {text}"),
+        }
+    }
+}
+
 /// Executes `cemdem calibrate`.
 pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
     super::args::threads("--threads", a.threads)?;
@@ -68,53 +115,15 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
         }
         .into());
     }
-    for (name, v) in [
-        ("--target", a.target),
-        ("--fatigue-target", a.fatigue_target),
-    ] {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(InputError {
-                file: "command line".into(),
-                line: None,
-                field: name.into(),
-                value: v.to_string(),
-                allowed: "a misfit > 0".into(),
-            }
-            .into());
-        }
-    }
-    let bar: Mutex<Option<(String, ProgressBar)>> = Mutex::new(None);
-    let progress = |stage: &str, done: usize, total: usize| {
-        let Ok(mut b) = bar.lock() else { return };
-        if b.as_ref().is_none_or(|(s, _)| s != stage) {
-            if let Some((_, old)) = b.take() {
-                old.finish();
-            }
-            let pb = ProgressBar::new(total as u64);
-            pb.set_style(
-                ProgressStyle::with_template("{msg:22} [{bar:30}] {pos}/{len} points, ETA {eta}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            pb.set_message(stage.to_string());
-            *b = Some((stage.to_string(), pb));
-        }
-        if let Some((_, pb)) = b.as_ref() {
-            pb.set_length(total as u64);
-            pb.set_position(done as u64);
-        }
-    };
+    let bar = Bars::default();
     let opts = CalibrateOptions {
-        fresh: a.fresh,
         targets: (a.target, a.fatigue_target),
     };
     let out = a.out.clone();
+    let db = RunDatabase::open(&out, a.fresh)?;
     crate::cli::with_threads(a.threads, || -> Result<(), Error> {
-        let run = run_campaign(&campaign, &out, &opts, &progress)?;
-        if let Ok(mut b) = bar.lock()
-            && let Some((_, pb)) = b.take()
-        {
-            pb.finish();
-        }
+        let run = run_campaign(&campaign, &db, &opts, &bar)?;
+        bar.finish();
         let files = write_outputs(&run, &campaign, &out)?;
         crate::output::bundle::write_index(
             &out,
@@ -168,7 +177,6 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
         }
         if a.direct_nelder_mead {
             let budget = a.direct_budget.map_or(s.monotonic.points, |b| b as usize);
-            let db = Database::open(&out, false)?;
             let show = |v: Option<usize>| {
                 v.map_or(format!("not within {budget} points"), |n| {
                     format!("{n} DEM runs")
@@ -205,14 +213,13 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                 "surrogate search: {} (benches/calibration_vs_nm.sh takes the medians)",
                 show(s.monotonic.dem_runs_to_target)
             );
-            let report = serde_json::json!({
-                "budget_points": budget,
-                "target_misfit": a.target,
-                "surrogate_dem_runs_to_target": s.monotonic.dem_runs_to_target,
-                "starts": runs,
-            });
-            let json = serde_json::to_string_pretty(&report)?;
-            write_file_atomic(&out.join("direct_nelder_mead.json"), json.as_bytes())?;
+            write_direct_report(
+                &out,
+                budget,
+                a.target,
+                s.monotonic.dem_runs_to_target,
+                &runs,
+            )?;
         }
         for f in files {
             println!("wrote {}", f.display());

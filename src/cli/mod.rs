@@ -8,7 +8,6 @@ pub mod ensemble;
 pub mod run;
 pub mod sn;
 pub mod study;
-pub mod study_monotonic;
 pub mod twin;
 
 use clap::{Parser, Subcommand};

@@ -91,12 +91,10 @@ pub fn plan(spec: &EnsembleSpec) -> Vec<(usize, Option<f64>)> {
 /// platforms).
 pub fn scene_key(text: &str) -> u64 {
     // The model revision is part of the key: members of an older model are not reused.
-    let rev = crate::solver::MODEL_REVISION.to_le_bytes();
-    text.bytes()
-        .chain(rev)
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-        })
+    crate::fingerprint::Fingerprint::new()
+        .text(text)
+        .bytes(crate::solver::MODEL_REVISION.to_le_bytes())
+        .value()
 }
 
 /// Runs the missing members of an ensemble (all of them unless `resume`), in parallel, saving

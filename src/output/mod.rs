@@ -2,10 +2,13 @@
 //! one atomic writer and one output-folder type.
 
 pub mod bundle;
+pub mod calibration;
 pub mod ensemble;
 pub mod files;
 pub mod run;
+pub mod run_database;
 pub mod sn;
+pub mod study;
 pub mod vtk;
 
 pub use files::{OutputDir, write_file, write_file_atomic, write_json, write_svg};

@@ -6,6 +6,8 @@ use plotters::prelude::*;
 
 use super::plot_err;
 use crate::error::Result;
+use crate::study::MonotonicStudy;
+use crate::study::cycle_jump::{CycleJumpStudy, JumpRow};
 
 /// The chart type of an error-against-run-time figure.
 pub type ErrorChart<'a, 'b> =
@@ -39,4 +41,151 @@ pub fn error_chart<'a, 'b>(
         .draw()
         .map_err(plot_err)?;
     Ok(chart)
+}
+
+/// The monotonic study's figure: each error of each setting against its wall time, with the
+/// Pareto front of the worst error.
+pub fn monotonic_study_svg(s: &MonotonicStudy) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let floor = 1e-4;
+        let pts: Vec<(f64, [f64; 4])> = s
+            .rows
+            .iter()
+            .map(|(o, e)| {
+                (
+                    o.wall_s,
+                    [e.rel[0], e.rel[1], e.rel[2], e.curve].map(|v| v.max(floor)),
+                )
+            })
+            .collect();
+        let ref_wall = s.reference.wall_s;
+        let wmin = pts.iter().map(|p| p.0).fold(ref_wall, f64::min) / 2.0;
+        let wmax = pts.iter().map(|p| p.0).fold(ref_wall, f64::max) * 2.0;
+        let emax = pts
+            .iter()
+            .flat_map(|p| p.1)
+            .filter(|v| v.is_finite())
+            .fold(0.01, f64::max)
+            * 2.0;
+        let root = SVGBackend::with_string(&mut svg, (820, 540)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = error_chart(
+            &root,
+            &format!("{}: error against wall time", s.knob.setting_name()),
+            (wmin, wmax),
+            (floor, emax),
+            "wall time per run (s, log)",
+            "relative error against the reference (–, log)",
+        )?;
+        let series = [
+            ("flexural strength", BLUE),
+            ("flexural modulus", RED),
+            ("strain at peak", GREEN),
+            ("stress–strain curve (RMS / strength)", BLACK),
+        ];
+        for (k, (label, colour)) in series.into_iter().enumerate() {
+            chart
+                .draw_series(
+                    pts.iter()
+                        .filter(|p| p.1[k].is_finite())
+                        .map(|p| Circle::new((p.0, p.1[k]), 5, colour.filled())),
+                )
+                .map_err(plot_err)?
+                .label(label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+        }
+        // Pareto front of (wall time, worst error).
+        let mut f: Vec<(f64, f64)> = pts
+            .iter()
+            .zip(&s.front)
+            .filter(|(_, p)| **p)
+            .map(|(p, _)| (p.0, p.1.iter().cloned().fold(floor, f64::max)))
+            .collect();
+        f.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(f, BLACK.mix(0.5).stroke_width(2)))
+            .map_err(plot_err)?
+            .label("Pareto front (worst error)")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.5)));
+        for ((o, _), p) in s.rows.iter().zip(&pts) {
+            let worst = p.1.iter().cloned().fold(floor, f64::max);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{}", o.setting),
+                    (o.wall_s, worst * 1.4),
+                    ("sans-serif", 12),
+                )))
+                .map_err(plot_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// The cycle-jump study's figure: the N_f error and the curve error of each tolerance against
+/// its wall time.
+pub fn cycle_jump_svg(s: &CycleJumpStudy, scene: &str) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let rows = &s.rows;
+        let floor = 1e-4;
+        let wmin = rows.iter().map(|r| r.wall_s).fold(f64::INFINITY, f64::min) / 2.0;
+        let wmax = rows.iter().map(|r| r.wall_s).fold(0.0, f64::max) * 2.0;
+        let emax = rows.iter().map(JumpRow::worst).fold(0.01, f64::max) * 2.0;
+        let root = SVGBackend::with_string(&mut svg, (800, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let mut chart = error_chart(
+            &root,
+            &format!("Cycle jumping: error against wall time — {scene}"),
+            (wmin, wmax),
+            (floor, emax),
+            "wall time (s, log)",
+            "error against ΔN = 1 (–, log)",
+        )?;
+        let nf: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| (r.wall_s, r.error_cycles_to_failure.max(floor)))
+            .collect();
+        let cv: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| (r.wall_s, r.error_curve.max(floor)))
+            .collect();
+        chart
+            .draw_series(nf.iter().map(|&p| Circle::new(p, 6, BLUE.filled())))
+            .map_err(plot_err)?
+            .label("relative error of N_f")
+            .legend(|(x, y)| Circle::new((x + 10, y), 6, BLUE.filled()));
+        chart
+            .draw_series(cv.iter().map(|&p| TriangleMarker::new(p, 7, RED.filled())))
+            .map_err(plot_err)?
+            .label("RMS error of the modulus-ratio curve")
+            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, RED.filled()));
+        for r in rows {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("tol {}", r.tolerance),
+                    (r.wall_s, r.error_cycles_to_failure.max(floor) * 1.3),
+                    ("sans-serif", 12),
+                )))
+                .map_err(plot_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
 }

@@ -1,12 +1,14 @@
-//! Fidelity studies of the monotonic test: error against run time of the time-step factor,
-//! the loading rate, the damping coefficient, the particle resolution and selective mass
-//! scaling.
+//! Fidelity studies: error against run time of a numerical knob.
 //!
-//! Each setting runs the scene with that one knob changed; its error is measured against a
-//! reference run (the finest setting), which is cached because it is the expensive one. The
-//! resolution knob changes the packing, so single runs would compare microstructures rather
-//! than resolutions: it runs a small ensemble per level and reports the difference of ensemble
-//! means with its standard error.
+//! Monotonic knobs: the time-step factor, the loading rate, the damping coefficient, the
+//! particle resolution and selective mass scaling. Each setting runs the scene with that one
+//! knob changed; its error is measured against a reference run (the finest setting), which the
+//! caller may supply from a cache because it is the expensive one. The resolution knob
+//! changes the packing, so single runs would compare microstructures rather than resolutions:
+//! it runs a small ensemble per level and reports the difference of ensemble means with its
+//! standard error. The cycle-jump study of cyclic scenes is in [`cycle_jump`].
+
+pub mod cycle_jump;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -94,6 +96,9 @@ pub struct Outcome {
     pub curve: Vec<(f64, f64)>,
     /// Discs (mean).
     pub discs: f64,
+    /// Members of a resolution level whose packing or run failed, left out of the means.
+    #[serde(default)]
+    pub left_out: Vec<String>,
 }
 
 /// Runs the scene at setting `v`: one run, or `samples` members for the resolution knob.
@@ -120,11 +125,12 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
     // single run's failure is the study's.
     let mut ok = Vec::new();
     let mut first_err = None;
+    let mut left_out = Vec::new();
     for r in runs {
         match r {
             Ok(r) => ok.push(r),
             Err(e) => {
-                eprintln!("  warning: a member at {v} failed and is left out: {e}");
+                left_out.push(e.to_string());
                 first_err.get_or_insert(e);
             }
         }
@@ -164,6 +170,7 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
             })
             .collect(),
         discs: stat(&|r| r.summary.particles as f64).0,
+        left_out,
     })
 }
 
@@ -229,6 +236,52 @@ fn interpolate(c: &[(f64, f64)], x: f64) -> Option<f64> {
         0.0
     };
     Some(a.1 + t * (b.1 - a.1))
+}
+
+/// A monotonic study: the reference and each setting with its errors.
+#[derive(Debug, Clone)]
+pub struct MonotonicStudy {
+    /// The knob.
+    pub knob: MonotonicKnob,
+    /// The reference run.
+    pub reference: Outcome,
+    /// Each setting, in the order given, with its errors against the reference.
+    pub rows: Vec<(Outcome, Errors)>,
+    /// Whether each setting is on the Pareto front of (wall time, worst error).
+    pub front: Vec<bool>,
+}
+
+impl Errors {
+    /// The largest of the errors (strength, modulus, strain at peak, curve).
+    pub fn worst(&self) -> f64 {
+        self.rel.iter().cloned().fold(self.curve, f64::max)
+    }
+}
+
+/// Runs every setting of `knob` against `reference` (an [`outcome`] of the reference
+/// setting); `each` is told of every finished setting.
+pub fn monotonic_study(
+    knob: MonotonicKnob,
+    scene: &Scene,
+    settings: &[f64],
+    samples: usize,
+    reference: Outcome,
+    each: &mut dyn FnMut(&Outcome, &Errors),
+) -> Result<MonotonicStudy> {
+    let mut rows = Vec::with_capacity(settings.len());
+    for &v in settings {
+        let o = outcome(knob, scene, v, samples)?;
+        let e = errors(&o, &reference);
+        each(&o, &e);
+        rows.push((o, e));
+    }
+    let worst: Vec<(f64, f64)> = rows.iter().map(|(o, e)| (o.wall_s, e.worst())).collect();
+    Ok(MonotonicStudy {
+        knob,
+        reference,
+        front: pareto(&worst),
+        rows,
+    })
 }
 
 /// Indices of the settings on the Pareto front of (wall time, error): no other setting is

@@ -4,21 +4,21 @@
 
 use std::path::{Path, PathBuf};
 
-use super::CalibrationRun;
-use super::campaign::Campaign;
-use super::database::Evaluation;
-use super::params::{self, Parameter};
-use super::pivot::{ParisPivot, paris_indices};
-use super::stage::SearchOutcome;
+use super::files::write_file_atomic;
+use crate::calibrate::CalibrationRun;
+use crate::calibrate::campaign::Campaign;
+use crate::calibrate::database::Evaluation;
+use crate::calibrate::direct::DirectOutcome;
+use crate::calibrate::params::{self, Parameter};
+use crate::calibrate::pivot::{ParisPivot, paris_indices};
+use crate::calibrate::stage::SearchOutcome;
 use crate::error::{Error, Result};
-use crate::output::write_file_atomic;
 use crate::report::calibration_svg::Series;
 use crate::scene::Scene;
 
-fn svg_atomic(path: &Path, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let tmp = path.with_extension("svg.tmp");
-    draw(&tmp)?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+/// Writes a rendered figure whole or not at all.
+fn svg_atomic(path: &Path, svg: &str) -> Result<()> {
+    write_file_atomic(path, svg.as_bytes())
 }
 
 /// The original scene (before the campaign's preset) with `values` set, its grading copied
@@ -150,7 +150,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         .evaluations
         .iter()
         .rev()
-        .find(|e| e.purpose == super::database::Purpose::Optimum)
+        .find(|e| e.purpose == crate::calibrate::database::Purpose::Optimum)
     {
         series.push(Series {
             label: format!(
@@ -175,20 +175,18 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         hollow: false,
     });
     let p = out.join("fit_monotonic.svg");
-    svg_atomic(&p, |t| {
-        crate::output::write_svg(
-            t,
-            &crate::report::calibration_svg::xy_svg(
-                &format!(
-                    "{}: flexural curves, lab data against the calibrated model",
-                    c.file.name
-                ),
-                ("flexural strain (µε)", "flexural stress (MPa)"),
-                (false, false),
-                &series,
-            )?,
-        )
-    })?;
+    svg_atomic(
+        &p,
+        &crate::report::calibration_svg::xy_svg(
+            &format!(
+                "{}: flexural curves, lab data against the calibrated model",
+                c.file.name
+            ),
+            ("flexural strain (µε)", "flexural stress (MPa)"),
+            (false, false),
+            &series,
+        )?,
+    )?;
     files.push(p);
     files.extend(stage_figures(
         out,
@@ -223,7 +221,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
                 s2.evaluations
                     .iter()
                     .rev()
-                    .find(|e| e.purpose == super::database::Purpose::Optimum),
+                    .find(|e| e.purpose == crate::calibrate::database::Purpose::Optimum),
                 "model, calibration packings",
                 2,
             ),
@@ -244,20 +242,18 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
             }
         }
         let p = out.join("fit_sn.svg");
-        svg_atomic(&p, |t| {
-            crate::output::write_svg(
-                t,
-                &crate::report::calibration_svg::xy_svg(
-                    &format!(
-                        "{}: S–N, lab data against the calibrated model",
-                        c.file.name
-                    ),
-                    ("cycles to failure (log)", "stress ratio"),
-                    (true, false),
-                    &series,
-                )?,
-            )
-        })?;
+        svg_atomic(
+            &p,
+            &crate::report::calibration_svg::xy_svg(
+                &format!(
+                    "{}: S–N, lab data against the calibrated model",
+                    c.file.name
+                ),
+                ("cycles to failure (log)", "stress ratio"),
+                (true, false),
+                &series,
+            )?,
+        )?;
         files.push(p);
         if !f.degradation.is_empty() {
             let mut series = vec![];
@@ -299,20 +295,18 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
                 }
             }
             let p = out.join("fit_degradation.svg");
-            svg_atomic(&p, |t| {
-                crate::output::write_svg(
-                    t,
-                    &crate::report::calibration_svg::xy_svg(
-                        &format!(
-                            "{}: modulus degradation, lab data against the calibrated model",
-                            c.file.name
-                        ),
-                        ("cycle (log)", "modulus ratio E_N / E_1"),
-                        (true, false),
-                        &series,
-                    )?,
-                )
-            })?;
+            svg_atomic(
+                &p,
+                &crate::report::calibration_svg::xy_svg(
+                    &format!(
+                        "{}: modulus degradation, lab data against the calibrated model",
+                        c.file.name
+                    ),
+                    ("cycle (log)", "modulus ratio E_N / E_1"),
+                    (true, false),
+                    &series,
+                )?,
+            )?;
             files.push(p);
         }
         let target = run
@@ -409,20 +403,18 @@ fn ridge_figure(
         });
     }
     let p = out.join("ridge_fatigue.svg");
-    svg_atomic(&p, |t| {
-        crate::output::write_svg(
-            t,
-            &crate::report::calibration_svg::xy_svg(
-                &format!(
-                    "Stage fatigue: Paris C against m (R² of the rate alone {:.2})",
-                    v.misfit_r2
-                ),
-                ("Paris m", "Paris C (log)"),
-                (false, true),
-                &series,
-            )?,
-        )
-    })?;
+    svg_atomic(
+        &p,
+        &crate::report::calibration_svg::xy_svg(
+            &format!(
+                "Stage fatigue: Paris C against m (R² of the rate alone {:.2})",
+                v.misfit_r2
+            ),
+            ("Paris m", "Paris C (log)"),
+            (false, true),
+            &series,
+        )?,
+    )?;
     Ok(p)
 }
 
@@ -452,17 +444,15 @@ fn stage_figures(
         })
         .collect();
     let p1 = out.join(format!("convergence_{stage}.svg"));
-    svg_atomic(&p1, |t| {
-        crate::output::write_svg(
-            t,
-            &crate::report::calibration_svg::convergence_svg(
-                &format!("Stage {stage}: misfit against DEM runs"),
-                &misfits,
-                target,
-                &[],
-            )?,
-        )
-    })?;
+    svg_atomic(
+        &p1,
+        &crate::report::calibration_svg::convergence_svg(
+            &format!("Stage {stage}: misfit against DEM runs"),
+            &misfits,
+            target,
+            &[],
+        )?,
+    )?;
     let series: Vec<Series> = params
         .iter()
         .enumerate()
@@ -487,16 +477,34 @@ fn stage_figures(
         })
         .collect();
     let p2 = out.join(format!("traces_{stage}.svg"));
-    svg_atomic(&p2, |t| {
-        crate::output::write_svg(
-            t,
-            &crate::report::calibration_svg::xy_svg(
-                &format!("Stage {stage}: parameter traces (position within the bounds)"),
-                ("evaluated point", "position within bounds (0–1)"),
-                (false, false),
-                &series,
-            )?,
-        )
-    })?;
+    svg_atomic(
+        &p2,
+        &crate::report::calibration_svg::xy_svg(
+            &format!("Stage {stage}: parameter traces (position within the bounds)"),
+            ("evaluated point", "position within bounds (0–1)"),
+            (false, false),
+            &series,
+        )?,
+    )?;
     Ok(vec![p1, p2])
+}
+
+/// Writes `direct_nelder_mead.json`: the benchmark baseline's starts beside the surrogate
+/// search's DEM runs to the target (`benches/calibration_vs_nm.sh` takes the medians).
+pub fn write_direct_report(
+    out: &Path,
+    budget: usize,
+    target: f64,
+    surrogate_runs_to_target: Option<usize>,
+    starts: &[DirectOutcome],
+) -> Result<PathBuf> {
+    let report = serde_json::json!({
+        "budget_points": budget,
+        "target_misfit": target,
+        "surrogate_dem_runs_to_target": surrogate_runs_to_target,
+        "starts": starts,
+    });
+    let p = out.join("direct_nelder_mead.json");
+    write_file_atomic(&p, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    Ok(p)
 }
