@@ -371,8 +371,7 @@ fn measure<L: BondLaw>(
     let setup_s = t_setup.elapsed().as_secs_f64();
     // Load the beam a little so bonds are strained, as in a test.
     let speed = 5e-4;
-    solver.rollers[2].vy = -speed;
-    solver.rollers[3].vy = -speed;
+    crate::lab::four_point::drive_loading_rollers(&mut solver, -speed);
     for _ in 0..500 {
         solver.step();
     }

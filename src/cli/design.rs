@@ -32,9 +32,7 @@ pub fn execute(a: &DesignArgs) -> Result<(), Error> {
     let rf = read_reliability_factors(&a.reliability_factors)?;
     let inputs = load_inputs(&a.inputs)?;
     let t = table::build(&a.material, &inputs, &rf);
-    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
-    let files = table::write(&t, &a.out)?;
-    crate::output::bundle::write_index(&a.out, &format!("cemdem design — {}", a.material))?;
+    let files = crate::output::design::write_design_table(&t, &a.out)?;
     for r in &t.rows {
         println!(
             "  {:<58} {:>12.5} {:<10} {}",

@@ -6,14 +6,12 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use rayon::prelude::*;
 
 use super::args::{self, bad};
 use crate::calibrate::params;
 use crate::error::Error;
-use crate::lab::run_monotonic_scene;
-use crate::output::write_file_atomic;
-use crate::scene::{Scene, TestSection};
+use crate::output::twin::{TwinRequest, write_twin_data};
+use crate::scene::Scene;
 
 /// Arguments of `cemdem twin`.
 #[derive(Debug, Args)]
@@ -68,7 +66,6 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
         .map_err(|why| bad("--set", a.sets.join(","), &why))?;
     scene.file.outputs.cracks_svg = false;
     scene.file.outputs.report_svg = false;
-    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
     let cmd = format!(
         "cemdem twin {} --seeds {} --out {}{}{}",
         a.scene.display(),
@@ -96,122 +93,14 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
             )
         }
     );
-    let head = |what: &str, seed: Option<u64>| {
-        format!(
-            "# GENERATED twin data, not measured: {what} of cemdem {} ({}).\n# Made by: {cmd}\n# Packing seed: {}; material as in the scene with the --set values; no noise added.\n",
-            env!("CARGO_PKG_VERSION"),
-            a.scene.display(),
-            seed.map_or("see each row's beam".into(), |s| s.to_string()),
-        )
+    let req = TwinRequest {
+        scene,
+        seeds: a.seeds.clone(),
+        stress_ratios: a.stress_ratios.clone(),
+        command: cmd,
+        out: a.out.clone(),
     };
-    crate::cli::with_threads(a.threads, || -> Result<(), Error> {
-        match &scene.file.test {
-            TestSection::Monotonic(_) => {
-                let runs: Vec<_> = a
-                    .seeds
-                    .par_iter()
-                    .map(|&s| {
-                        (
-                            s,
-                            run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {}),
-                        )
-                    })
-                    .collect();
-                for (s, r) in runs {
-                    // A packing or run that fails is reported and left out, never hidden.
-                    let r = match r {
-                        Ok(r) => r,
-                        Err(e) => {
-                            eprintln!("seed {s}: {e} (no beam_{s}.csv written)");
-                            continue;
-                        }
-                    };
-                    let dims = r.rig.dims();
-                    let mut t = head("monotonic four-point bending", Some(s));
-                    t.push_str("flexural_strain,flexural_stress_mpa\n");
-                    let mut last = 0.0;
-                    for p in &r.result.curve {
-                        // Lab data rise monotonically in strain; drop rebounds of the gauge.
-                        let e = dims.flexural_strain(p.deflection).max(0.0);
-                        if e < last {
-                            continue;
-                        }
-                        last = e;
-                        t.push_str(&format!(
-                            "{:.6e},{:.6e}\n",
-                            e,
-                            (dims.flexural_stress(p.load) * 1e-6).max(0.0)
-                        ));
-                    }
-                    let path = a.out.join(format!("beam_{s}.csv"));
-                    write_file_atomic(&path, t.as_bytes())?;
-                    println!(
-                        "wrote {} (strength {:.4} MPa)",
-                        path.display(),
-                        r.summary.flexural_strength_mpa
-                    );
-                }
-            }
-            TestSection::Cyclic(_) => {
-                if a.stress_ratios.is_empty() {
-                    return Err(bad(
-                        "--stress-ratios",
-                        "none",
-                        "at least one stress ratio for a cyclic scene",
-                    ));
-                }
-                let runs = crate::lab::run_grid(&scene, &a.stress_ratios, &a.seeds, None, None);
-                let mut sn = head("cyclic four-point bending (S–N)", None);
-                sn.push_str("# Columns after the runout flag are not part of the schema: beam = packing seed.\n");
-                // A run that fails numerically is reported and left out, never hidden.
-                let mut ok = Vec::new();
-                for (sr, s, r) in runs {
-                    match r {
-                        Ok(r) => ok.push((sr, s, r)),
-                        Err(e) => {
-                            eprintln!("seed {s} at SR {sr}: {e} (left out)");
-                            let first = e
-                                .to_string()
-                                .split(':')
-                                .next()
-                                .unwrap_or("failed")
-                                .to_string();
-                            sn.push_str(&format!("# seed {s} at stress ratio {sr}: the DEM run failed ({first}) and is left out\n"));
-                        }
-                    }
-                }
-                let runs = ok;
-                sn.push_str("stress_ratio,cycles_to_failure,runout,beam\n");
-                for (sr, s, r) in &runs {
-                    sn.push_str(&format!(
-                        "{sr},{:.0},{},{s}\n",
-                        r.summary.cycles_to_failure,
-                        u8::from(r.summary.runout)
-                    ));
-                    let e0 = r.result.initial_modulus;
-                    let mut t = head(
-                        &format!("modulus degradation at stress ratio {sr}"),
-                        Some(*s),
-                    );
-                    t.push_str("cycle,modulus_ratio\n");
-                    let mut last = 0.0;
-                    for c in &r.result.cycles {
-                        if c.cycle <= last || e0 <= 0.0 {
-                            continue;
-                        }
-                        last = c.cycle;
-                        t.push_str(&format!("{:.0},{:.6}\n", c.cycle, c.modulus / e0));
-                    }
-                    let path = a
-                        .out
-                        .join(format!("degradation_sr{:03.0}_{s}.csv", sr * 100.0));
-                    write_file_atomic(&path, t.as_bytes())?;
-                }
-                let path = a.out.join("sn.csv");
-                write_file_atomic(&path, sn.as_bytes())?;
-                println!("wrote {} ({} tests)", path.display(), runs.len());
-            }
-        }
-        Ok(())
+    super::with_threads(a.threads, || {
+        write_twin_data(&req, &mut |m| eprintln!("{m}"))
     })?
 }

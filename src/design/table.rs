@@ -1,14 +1,11 @@
 //! The design-parameter table and its Markdown, CSV and HTML forms.
 
-use std::path::{Path, PathBuf};
-
 use serde::Serialize;
 
 use super::Inputs;
 use super::austroads::{Reliability, allowable_strain, k_strain};
 use super::fits::{fit_strain_form, fit_stress_ratio_form};
 use crate::error::Result;
-use crate::output::write_file_atomic;
 
 /// z of the 10 % lower characteristic value (normal).
 const Z10: f64 = 1.281_551_565_5;
@@ -205,10 +202,9 @@ fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// Writes `design.md`, `design.csv`, `design_allowable.csv`, `design.html` and
-/// `design.json` into `out`; returns the files.
-pub fn write(t: &DesignTable, out: &Path) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
+/// The table's files as (name, text): `design.md`, `design.csv`, `design_allowable.csv`,
+/// `design.html` and `design.json`.
+pub fn render(t: &DesignTable) -> Result<Vec<(&'static str, String)>> {
     let mut md = format!(
         "# Design parameters — {}\n\n| quantity | value | unit | source |\n|---|---|---|---|\n",
         t.material
@@ -274,19 +270,11 @@ pub fn write(t: &DesignTable, out: &Path) -> Result<Vec<PathBuf>> {
         html.push_str("</ul>\n");
     }
     html.push_str("</body></html>\n");
-    for (name, text) in [
+    Ok(vec![
         ("design.md", md),
         ("design.csv", csv),
         ("design_allowable.csv", acsv),
         ("design.html", html),
-        (
-            "design.json",
-            serde_json::to_string_pretty(t).unwrap_or_default(),
-        ),
-    ] {
-        let p = out.join(name);
-        write_file_atomic(&p, text.as_bytes())?;
-        files.push(p);
-    }
-    Ok(files)
+        ("design.json", serde_json::to_string_pretty(t)?),
+    ])
 }

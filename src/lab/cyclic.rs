@@ -24,7 +24,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::four_point::{Gauges, Rig, load};
+use super::four_point::{Gauges, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
 pub use super::jump::JumpLimit;
 use super::jump::{JumpCaps, JumpPolicy, JumpState};
@@ -350,8 +350,7 @@ fn servo(
 ) -> f64 {
     let p = load(s);
     let v = (rate + (target - p) / tau) / stiffness;
-    s.rollers[2].vy = -v;
-    s.rollers[3].vy = -v;
+    drive_loading_rollers(s, -v);
     s.step();
     v * dt
 }

@@ -92,8 +92,21 @@ impl Gauges {
     }
 }
 
+/// The solver's rollers of a four-point rig, by role: the two supports, then the two loading
+/// rollers (the order [`install_rollers`] adds them in).
+pub const SUPPORTS: [usize; 2] = [0, 1];
+/// The loading rollers' indices in the solver's roller list.
+pub const LOADING_ROLLERS: [usize; 2] = [2, 3];
+
+/// Moves both loading rollers together at vertical velocity `vy` (m/s, up positive).
+pub fn drive_loading_rollers<L: BondLaw>(s: &mut Solver<L>, vy: f64) {
+    for k in LOADING_ROLLERS {
+        s.rollers[k].vy = vy;
+    }
+}
+
 /// Adds the four rollers, each bearing-strip just touching the beam's outermost disc points
-/// over its width: supports (indices 0, 1) below, loading rollers (2, 3) above. Stiffness
+/// over its width: the [`SUPPORTS`] below, the [`LOADING_ROLLERS`] above. Stiffness
 /// λ̄ E0 t_z (the bond rule kn0 A for a disc against an equal disc).
 pub fn install_rollers<L: BondLaw>(s: &mut Solver<L>, rig: &Rig) {
     let p = &s.particles;
@@ -128,5 +141,6 @@ pub fn install_rollers<L: BondLaw>(s: &mut Solver<L>, rig: &Rig) {
 
 /// Total load on the loading rollers (N), positive when the beam pushes them up.
 pub fn load<L: BondLaw>(s: &Solver<L>) -> f64 {
-    s.rollers[2].reaction_y + s.rollers[3].reaction_y
+    let [a, b] = LOADING_ROLLERS;
+    s.rollers[a].reaction_y + s.rollers[b].reaction_y
 }

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::four_point::{Gauges, Rig, load};
+use super::four_point::{Gauges, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
 use super::reduction::chord_stiffness;
 use crate::error::{Error, Result, SimFailure};
@@ -107,8 +107,7 @@ pub fn run_monotonic<L: BondLaw>(
             } else {
                 1.0
             };
-        s.rollers[2].vy = -v;
-        s.rollers[3].vy = -v;
+        drive_loading_rollers(s, -v);
         s.step();
         travel += v * dt;
         if prog.snapshot_every > 0 && s.step_count.is_multiple_of(prog.snapshot_every) {

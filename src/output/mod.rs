@@ -3,12 +3,14 @@
 
 pub mod bundle;
 pub mod calibration;
+pub mod design;
 pub mod ensemble;
 pub mod files;
 pub mod run;
 pub mod run_database;
 pub mod sn;
 pub mod study;
+pub mod twin;
 pub mod vtk;
 
 pub use files::{OutputDir, write_file, write_file_atomic, write_json, write_svg};

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use super::preset::Preset;
+
 /// The specimen section.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -337,5 +339,30 @@ pub struct SceneFile {
     pub outputs: OutputsSection,
     /// Fidelity preset, applied after validation (see [`super::preset`]).
     #[serde(default)]
-    pub fidelity: super::preset::FidelitySection,
+    pub fidelity: FidelitySection,
+}
+
+/// The optional `[fidelity]` section of a scene.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FidelitySection {
+    /// A preset that overrides `numerics.time_step_factor`, `numerics.damping`, the roller
+    /// speed (as a multiplier of the scene's) and the cyclic `jump_damage`.
+    #[serde(default)]
+    pub preset: Option<Preset>,
+}
+
+impl SceneFile {
+    /// Overwrites the scene's numerical settings with a preset's. The roller speed stays
+    /// as written: the lab multiplies it by [`PresetSettings::roller_speed_multiplier`] of the
+    /// scene's preset when it builds the loading programme.
+    pub fn apply_preset(&mut self, preset: Preset) {
+        let f = self;
+        let p = preset.settings();
+        f.numerics.time_step_factor = p.time_step_factor;
+        f.numerics.damping = p.damping;
+        if let TestSection::Cyclic(t) = &mut f.test {
+            t.jump_damage = p.jump_damage;
+        }
+    }
 }

@@ -57,7 +57,7 @@ impl Scene {
         validate::validate(&file, text, &name)?;
         let mut file = file;
         if let Some(p) = file.fidelity.preset {
-            p.apply(&mut file);
+            file.apply_preset(p);
         }
         let base = path.parent().unwrap_or(Path::new("."));
         let gpath = base.join(&file.specimen.grading_file);
@@ -81,7 +81,7 @@ impl Scene {
     /// never compound.
     pub fn with_preset(mut self, p: Preset) -> Self {
         self.file.fidelity.preset = Some(p);
-        p.apply(&mut self.file);
+        self.file.apply_preset(p);
         self
     }
 

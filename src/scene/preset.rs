@@ -3,8 +3,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::file::{SceneFile, TestSection};
-
 /// A fidelity preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -60,18 +58,6 @@ impl Preset {
         }
     }
 
-    /// Overwrites the scene's numerical settings with the preset's. The roller speed stays
-    /// as written: the lab multiplies it by [`PresetSettings::roller_speed_multiplier`] of the
-    /// scene's preset when it builds the loading programme.
-    pub fn apply(self, f: &mut SceneFile) {
-        let p = self.settings();
-        f.numerics.time_step_factor = p.time_step_factor;
-        f.numerics.damping = p.damping;
-        if let TestSection::Cyclic(t) = &mut f.test {
-            t.jump_damage = p.jump_damage;
-        }
-    }
-
     /// The preset of a name as written in scene files and on the command line.
     pub fn parse(name: &str) -> Result<Self, String> {
         match name {
@@ -85,20 +71,10 @@ impl Preset {
     }
 }
 
-/// The optional `[fidelity]` section of a scene.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FidelitySection {
-    /// A preset that overrides `numerics.time_step_factor`, `numerics.damping`, the roller
-    /// speed (as a multiplier of the scene's) and the cyclic `jump_damage`.
-    #[serde(default)]
-    pub preset: Option<Preset>,
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Scene;
+    use crate::scene::{Scene, TestSection};
     use std::path::Path;
 
     /// The roller speed the lab will load with (as written, times the preset's factor).
