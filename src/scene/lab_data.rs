@@ -1,7 +1,7 @@
 //! Laboratory data files (CSV, read with polars): monotonic flexural curves,
 //! modulus-degradation curves and S–N points.
 //!
-//! Schemas (README "Lab data"):
+//! Schemas (`docs/calibration.md`, "Lab data"):
 //! - monotonic curve, one file per beam: `flexural_strain,flexural_stress_mpa`;
 //! - modulus degradation, one file per beam: `cycle` and either `flexural_modulus_mpa` or
 //!   `modulus_ratio`;

@@ -1,5 +1,5 @@
 //! Fidelity presets: named sets of the numerical settings whose error and cost the fidelity
-//! studies measured (README "Fidelity presets", `reports/fidelity/`).
+//! studies measured (`docs/fidelity.md`, `reports/fidelity/`).
 
 use serde::{Deserialize, Serialize};
 

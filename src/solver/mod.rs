@@ -24,10 +24,8 @@ mod step;
 pub mod timestep;
 
 /// Revision of the model's numbers: raised whenever a change alters what a run computes, so
-/// that stored results (the calibration run database) are not reused across it.
-/// 2: the bond return mapping caps its multiplier where the shear stress reaches zero.
-/// 3: cycle jumps end before a tiring bond's falling loading level reaches ω, are capped by
-/// the measured rise of the level towards yield, and a beam that shakes down ends as a runout.
+/// that stored results (run databases, ensemble members, study caches) are not reused across
+/// it. `CHANGELOG.md` says what each revision changed.
 pub const MODEL_REVISION: u32 = 3;
 
 /// `"model revision N"`: the text that cache and database keys include.
