@@ -203,5 +203,5 @@ fn monotonic(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
             )
         })
     })??;
-    write_monotonic_study(&study, &a.out)
+    write_monotonic_study(&study, &a.scene.display().to_string(), &a.out)
 }

@@ -118,8 +118,8 @@ fn key(parts: &[&str]) -> String {
     Fingerprint::new().text(&text).hex()
 }
 
-/// Writes a monotonic study into `out`.
-pub fn write_monotonic_study(s: &MonotonicStudy, out: &Path) -> Result<()> {
+/// Writes a monotonic study of `scene` (its name in the figure) into `out`.
+pub fn write_monotonic_study(s: &MonotonicStudy, scene: &str, out: &Path) -> Result<()> {
     let dir = OutputDir::create(out)?;
     let mut csv = format!(
         "{},wall_s,discs,flexural_strength_mpa,rel_error_strength,se_strength,rel_error_modulus,\
@@ -154,7 +154,7 @@ pub fn write_monotonic_study(s: &MonotonicStudy, out: &Path) -> Result<()> {
         csv.push_str(&line(o, Some(e), *p));
     }
     write_file(&dir.file("error_vs_runtime.csv"), csv.as_bytes())?;
-    write_svg(&dir.file("error_vs_runtime.svg"), &monotonic_study_svg(s)?)?;
+    write_svg(&dir.file("error_vs_runtime.svg"), &monotonic_study_svg(s, scene)?)?;
     dir.commit()?;
     write_index(out, "cemdem study — figures")?;
     Ok(())

@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 
-use super::plot_err;
+use super::{LegendEntry, Mark, draw_legend, legend_height, log_axis, log_tick_label, plot_err};
 use crate::error::Result;
 
 /// One series of points.
@@ -89,8 +89,24 @@ pub fn xy_svg(
         };
         let (x0, x1) = range(&mut all.iter().map(|p| p.0), log_x);
         let (y0, y1) = range(&mut all.iter().map(|p| p.1), log_y);
-        let root = SVGBackend::with_string(&mut svg, (820, 520)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err)?;
+        let legend: Vec<LegendEntry> = series
+            .iter()
+            .filter(|s| !s.label.is_empty())
+            .map(|s| LegendEntry {
+                label: s.label.clone(),
+                colour: colour(s.colour),
+                mark: match (s.line, s.hollow) {
+                    (true, _) => Mark::Line,
+                    (false, true) => Mark::Hollow,
+                    (false, false) => Mark::Dot,
+                },
+            })
+            .collect();
+        let h = 520u32;
+        let full = SVGBackend::with_string(&mut svg, (820, h + legend_height(legend.len())))
+            .into_drawing_area();
+        full.fill(&WHITE).map_err(plot_err)?;
+        let (root, strip) = full.split_vertically(h);
         let builder = |root| {
             let mut b = ChartBuilder::on(root);
             b.caption(title, ("sans-serif", 18))
@@ -102,10 +118,13 @@ pub fn xy_svg(
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
+                // Log axes get more ticks, labelled at 1, 2 and 5 of every decade.
+                let lx = |v: &f64| if log_x { log_tick_label(v) } else { tick(*v) };
+                let ly = |v: &f64| if log_y { log_tick_label(v) } else { tick(*v) };
                 chart
                     .configure_mesh()
-                    .x_label_formatter(&|v| tick(*v))
-                    .y_label_formatter(&|v| tick(*v))
+                    .x_label_formatter(&lx)
+                    .y_label_formatter(&ly)
                     .x_desc(x_desc)
                     .y_desc(y_desc)
                     .label_style(("sans-serif", 13))
@@ -119,10 +138,10 @@ pub fn xy_svg(
                         .copied()
                         .filter(|p| (!log_x || p.0 > 0.0) && (!log_y || p.1 > 0.0))
                         .collect();
-                    let drawn = if s.line {
+                    if s.line {
                         chart
                             .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                            .map_err(plot_err)?
+                            .map_err(plot_err)?;
                     } else {
                         let style = if s.hollow {
                             c.stroke_width(2)
@@ -131,28 +150,9 @@ pub fn xy_svg(
                         };
                         chart
                             .draw_series(pts.into_iter().map(move |p| Circle::new(p, 4, style)))
-                            .map_err(plot_err)?
-                    };
-                    if !s.label.is_empty() {
-                        let line = s.line;
-                        drawn.label(s.label.clone()).legend(move |(x, y)| {
-                            if line {
-                                PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                                    .into_dyn()
-                            } else {
-                                Circle::new((x + 10, y), 4, c.filled()).into_dyn()
-                            }
-                        });
+                            .map_err(plot_err)?;
                     }
                 }
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.9))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 13))
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(plot_err)?;
             }};
         }
         match (log_x, log_y) {
@@ -163,21 +163,22 @@ pub fn xy_svg(
             ),
             (true, false) => draw!(
                 builder(&root)
-                    .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                    .build_cartesian_2d(log_axis(x0, x1), y0..y1)
                     .map_err(plot_err)?
             ),
             (false, true) => draw!(
                 builder(&root)
-                    .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                    .build_cartesian_2d(x0..x1, log_axis(y0, y1))
                     .map_err(plot_err)?
             ),
             (true, true) => draw!(
                 builder(&root)
-                    .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                    .build_cartesian_2d(log_axis(x0, x1), log_axis(y0, y1))
                     .map_err(plot_err)?
             ),
         }
-        root.present().map_err(plot_err)?;
+        draw_legend(&strip, &legend)?;
+        full.present().map_err(plot_err)?;
     }
     Ok(svg)
 }

@@ -13,10 +13,12 @@ pub fn cracks_svg(pic: &BeamPicture, title: &str) -> Result<String> {
     {
         let (lmm, hmm) = (pic.length * 1e3, pic.depth * 1e3);
         let margin_mm = 12.0;
+        // Room above the beam for the rollers and the legend, so that it covers no disc.
+        let top_mm = margin_mm + 22.0;
         let width_px = 1200u32;
         let plot_w = width_px as f64 - 90.0;
         let scale = plot_w / (lmm + 2.0 * margin_mm);
-        let height_px = ((hmm + 2.0 * margin_mm) * scale + 110.0) as u32;
+        let height_px = ((hmm + margin_mm + top_mm) * scale + 110.0) as u32;
         let root = SVGBackend::with_string(&mut svg, (width_px, height_px)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let mut chart = ChartBuilder::on(&root)
@@ -24,7 +26,7 @@ pub fn cracks_svg(pic: &BeamPicture, title: &str) -> Result<String> {
             .margin(10)
             .x_label_area_size(40)
             .y_label_area_size(50)
-            .build_cartesian_2d(-margin_mm..lmm + margin_mm, -margin_mm..hmm + margin_mm)
+            .build_cartesian_2d(-margin_mm..lmm + margin_mm, -margin_mm..hmm + top_mm)
             .map_err(plot_err)?;
         chart
             .configure_mesh()

@@ -20,7 +20,7 @@ pub fn degradation_svg(r: &CyclicResult, title: &str) -> Result<String> {
         let (left, right) = root.split_horizontally(550);
         // The two panels differ only in the x coordinate type (linear or log), hence a macro.
         macro_rules! panel {
-            ($area:expr, $caption:expr, $x_range:expr, $x_desc:expr) => {{
+            ($area:expr, $caption:expr, $x_range:expr, $x_desc:expr, $x_labels:expr, $x_fmt:expr) => {{
                 let mut chart = ChartBuilder::on(&$area)
                     .margin(14)
                     .x_label_area_size(44)
@@ -30,6 +30,8 @@ pub fn degradation_svg(r: &CyclicResult, title: &str) -> Result<String> {
                     .map_err(plot_err)?;
                 chart
                     .configure_mesh()
+                    .x_labels($x_labels)
+                    .x_label_formatter(&$x_fmt)
                     .x_desc($x_desc)
                     .y_desc("flexural modulus / initial (–), seed eq. 16")
                     .label_style(("sans-serif", 13))
@@ -43,12 +45,21 @@ pub fn degradation_svg(r: &CyclicResult, title: &str) -> Result<String> {
                     .map_err(plot_err)?;
             }};
         }
-        panel!(left, "linear cycle axis", 0.0..nmax, "cycles N");
+        panel!(
+            left,
+            "linear cycle axis",
+            0.0..nmax,
+            "cycles N",
+            10,
+            |v: &f64| super::compact_number(*v)
+        );
         panel!(
             right,
             "log cycle axis",
-            (1.0..nmax.max(10.0)).log_scale(),
-            "cycles N (log)"
+            super::log_axis(1.0, nmax.max(10.0)),
+            "cycles N (log)",
+            10,
+            super::log_tick_label
         );
         root.present().map_err(plot_err)?;
     }

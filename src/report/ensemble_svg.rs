@@ -87,14 +87,13 @@ pub fn psn_svg(members: &[Member], s: &EnsembleSummary) -> Result<String> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d((nmin.max(0.3)..nmax).log_scale(), smin..smax)
+            .build_cartesian_2d(super::log_axis(nmin.max(0.3), nmax), smin..smax)
             .map_err(plot_err)?;
         chart
             .configure_mesh()
             .x_desc("cycles to failure N_f (log)")
             .y_desc("stress ratio P_max / P_ult (–)")
-            .x_labels(6)
-            .x_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&super::log_tick_label)
             .label_style((FONT, 14))
             .draw()
             .map_err(plot_err)?;
@@ -152,7 +151,7 @@ pub fn psn_svg(members: &[Member], s: &EnsembleSummary) -> Result<String> {
             .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .label_font((FONT, 13))
@@ -179,10 +178,11 @@ pub fn degradation_overlay_svg(members: &[Member]) -> Result<String> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d((1.0..nmax).log_scale(), 0.0..1.3)
+            .build_cartesian_2d(super::log_axis(1.0, nmax), 0.0..1.3)
             .map_err(plot_err)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&super::log_tick_label)
             .x_desc("cycles N (log)")
             .y_desc("flexural modulus / initial modulus (–)")
             .label_style((FONT, 14))

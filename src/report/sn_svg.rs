@@ -26,10 +26,11 @@ pub fn sn_svg(pts: &[SnPoint], title: &str) -> Result<String> {
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(60)
-            .build_cartesian_2d((nmin..nmax).log_scale(), smin..smax)
+            .build_cartesian_2d(super::log_axis(nmin, nmax), smin..smax)
             .map_err(plot_err)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&super::log_tick_label)
             .x_desc("cycles to failure N_f (log)")
             .y_desc("stress ratio P_max / P_ult (–)")
             .label_style(("sans-serif", 14))
