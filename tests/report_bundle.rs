@@ -263,3 +263,108 @@ print(verts, lines)
     assert_eq!(counts[0], summary["particles"].as_u64().unwrap());
     assert_eq!(counts[1], summary["bonds"].as_u64().unwrap());
 }
+
+/// Every SVG under `reports/`, rendered by Chromium into a canvas: each must decode, have its
+/// stated size, and draw on a good share of its area in more than one colour (a blank, a
+/// broken or an all-legend figure fails). The figures are passed as data URLs, so the canvas
+/// may read their pixels.
+#[test]
+fn every_shipped_figure_renders_with_content() {
+    let mut svgs = Vec::new();
+    fn walk(d: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(d).unwrap().filter_map(|e| e.ok()) {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "svg") {
+                out.push(p);
+            }
+        }
+    }
+    walk(Path::new("reports"), &mut svgs);
+    svgs.sort();
+    assert!(svgs.len() >= 20, "only {} shipped figures", svgs.len());
+    let b64 = |bytes: &[u8]| -> String {
+        const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut s = String::with_capacity(bytes.len() * 4 / 3 + 4);
+        for c in bytes.chunks(3) {
+            let n = (u32::from(c[0]) << 16)
+                | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+                | u32::from(*c.get(2).unwrap_or(&0));
+            for k in 0..4 {
+                if k <= c.len() {
+                    s.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
+                } else {
+                    s.push('=');
+                }
+            }
+        }
+        s
+    };
+    let mut html = String::from("<!DOCTYPE html><html><body><script>\nconst figs = [\n");
+    for p in &svgs {
+        html.push_str(&format!(
+            "['{}', 'data:image/svg+xml;base64,{}'],\n",
+            p.display(),
+            b64(&std::fs::read(p).unwrap())
+        ));
+    }
+    html.push_str(
+        r#"];
+let done = 0; const rows = [];
+for (const [name, url] of figs) {
+  const img = new Image();
+  img.onload = () => {
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.fillStyle = '#fff'; g.fillRect(0, 0, c.width, c.height); g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let ink = 0; const colours = new Set();
+    for (let i = 0; i < d.length; i += 16) {
+      if (d[i] < 245 || d[i+1] < 245 || d[i+2] < 245) ink++;
+      colours.add((d[i] >> 5) * 64 + (d[i+1] >> 5) * 8 + (d[i+2] >> 5));
+    }
+    rows.push(name + ' ' + c.width + ' ' + c.height + ' ' + (ink / (d.length / 16)).toFixed(4) + ' ' + colours.size);
+    if (++done === figs.length) { const p = document.createElement('pre'); p.id = 'r'; p.textContent = rows.join('\n'); document.body.appendChild(p); }
+  };
+  img.onerror = () => { rows.push(name + ' 0 0 0 0'); if (++done === figs.length) { const p = document.createElement('pre'); p.id = 'r'; p.textContent = rows.join('\n'); document.body.appendChild(p); } };
+  img.src = url;
+}
+</script></body></html>"#,
+    );
+    let out = dir("render");
+    std::fs::create_dir_all(&out).unwrap();
+    let page = out.join("render.html");
+    std::fs::write(&page, html).unwrap();
+    let dom = Command::new(chromium())
+        .args(chromium_args(&out.join("profile")))
+        .arg("--dump-dom")
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&dom.stdout);
+    let report = dom
+        .split("<pre id=\"r\">")
+        .nth(1)
+        .and_then(|s| s.split("</pre>").next())
+        .unwrap_or_else(|| panic!("the render page reported nothing"));
+    let mut seen = 0;
+    for line in report.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let (w, h, ink, colours): (u32, u32, f64, u32) = (
+            f[1].parse().unwrap(),
+            f[2].parse().unwrap(),
+            f[3].parse().unwrap(),
+            f[4].parse().unwrap(),
+        );
+        assert!(w >= 400 && h >= 300, "{}: not decoded ({w} × {h})", f[0]);
+        assert!(
+            ink > 0.02 && colours >= 3,
+            "{}: looks blank (ink {ink}, {colours} colours)",
+            f[0]
+        );
+        seen += 1;
+    }
+    assert_eq!(seen, svgs.len(), "not every figure reported");
+}
