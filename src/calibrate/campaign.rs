@@ -268,85 +268,7 @@ impl Campaign {
             .collect::<Result<Vec<_>, _>>()?;
         let fatigue = match &file.fatigue {
             None => None,
-            Some(f) => {
-                check_stage(&name, &text, "fatigue", &f.parameters, true)?;
-                check_design(&name, &text, "fatigue", f.initial_points)?;
-                if let Some(cap) = f.life_cap
-                    && !(cap > 1.0 && cap.is_finite())
-                {
-                    return Err(bad(
-                        &name,
-                        &text,
-                        "fatigue.life_cap",
-                        cap.to_string(),
-                        "a finite multiple of the longest lab life, > 1".into(),
-                    ));
-                }
-                if !(f.static_failure_cycles >= 0.0 && f.static_failure_cycles.is_finite()) {
-                    return Err(bad(
-                        &name,
-                        &text,
-                        "fatigue.static_failure_cycles",
-                        f.static_failure_cycles.to_string(),
-                        "a finite cycle count ≥ 0".into(),
-                    ));
-                }
-                let mut scene = Scene::load(&base.join(&f.scene))?;
-                if !matches!(scene.file.test, TestSection::Cyclic(_))
-                    || scene.file.fatigue.is_none()
-                {
-                    return Err(bad(
-                        &name,
-                        &text,
-                        "fatigue.scene",
-                        f.scene.display().to_string(),
-                        "a cyclic scene with a [fatigue] section".into(),
-                    ));
-                }
-                check_bounds_in_scene(&name, &text, "fatigue", &f.parameters, &scene)?;
-                if let Some(p) = f.fidelity.or(file.fidelity) {
-                    scene = scene.with_preset(p);
-                }
-                let (sn, static_failures): (Vec<SnPoint>, Vec<SnPoint>) = match &f.sn {
-                    Some(p) => super::misfit::split_static_failures(
-                        read_sn(&base.join(p))?,
-                        f.static_failure_cycles,
-                    ),
-                    None => (vec![], vec![]),
-                };
-                let degradation = f
-                    .degradation
-                    .iter()
-                    .map(|d| {
-                        if !(0.0 < d.stress_ratio && d.stress_ratio <= 1.0) {
-                            return Err(bad(
-                                &name,
-                                &text,
-                                "fatigue.degradation.stress_ratio",
-                                d.stress_ratio.to_string(),
-                                "a stress ratio in (0, 1]".into(),
-                            ));
-                        }
-                        Ok((d.stress_ratio, read_degradation(&base.join(&d.file))?))
-                    })
-                    .collect::<Result<Vec<_>, _>>()?;
-                if sn.is_empty() && degradation.is_empty() {
-                    return Err(bad(
-                        &name,
-                        &text,
-                        "fatigue.sn",
-                        "none".into(),
-                        "an S–N file or at least one degradation curve".into(),
-                    ));
-                }
-                Some(FatigueData {
-                    stage: f.clone(),
-                    scene,
-                    sn,
-                    static_failures,
-                    degradation,
-                })
-            }
+            Some(f) => Some(fatigue_data(&name, &text, base, file.fidelity, f)?),
         };
         Ok(Self {
             file,
@@ -356,6 +278,94 @@ impl Campaign {
             fatigue,
         })
     }
+}
+
+/// Stage 2 of a campaign file: its bounds, design, cyclic scene and fatigue data, checked.
+///
+/// Long because every stage-2 field of a campaign is checked with its own message.
+fn fatigue_data(
+    name: &str,
+    text: &str,
+    base: &Path,
+    fidelity: Option<Preset>,
+    f: &FatigueStage,
+) -> Result<FatigueData, InputError> {
+    let file_fidelity = fidelity;
+
+    check_stage(name, text, "fatigue", &f.parameters, true)?;
+    check_design(name, text, "fatigue", f.initial_points)?;
+    if let Some(cap) = f.life_cap
+        && !(cap > 1.0 && cap.is_finite())
+    {
+        return Err(bad(
+            name,
+            text,
+            "fatigue.life_cap",
+            cap.to_string(),
+            "a finite multiple of the longest lab life, > 1".into(),
+        ));
+    }
+    if !(f.static_failure_cycles >= 0.0 && f.static_failure_cycles.is_finite()) {
+        return Err(bad(
+            name,
+            text,
+            "fatigue.static_failure_cycles",
+            f.static_failure_cycles.to_string(),
+            "a finite cycle count ≥ 0".into(),
+        ));
+    }
+    let mut scene = Scene::load(&base.join(&f.scene))?;
+    if !matches!(scene.file.test, TestSection::Cyclic(_)) || scene.file.fatigue.is_none() {
+        return Err(bad(
+            name,
+            text,
+            "fatigue.scene",
+            f.scene.display().to_string(),
+            "a cyclic scene with a [fatigue] section".into(),
+        ));
+    }
+    check_bounds_in_scene(name, text, "fatigue", &f.parameters, &scene)?;
+    if let Some(p) = f.fidelity.or(file_fidelity) {
+        scene = scene.with_preset(p);
+    }
+    let (sn, static_failures): (Vec<SnPoint>, Vec<SnPoint>) = match &f.sn {
+        Some(p) => {
+            super::misfit::split_static_failures(read_sn(&base.join(p))?, f.static_failure_cycles)
+        }
+        None => (vec![], vec![]),
+    };
+    let degradation = f
+        .degradation
+        .iter()
+        .map(|d| {
+            if !(0.0 < d.stress_ratio && d.stress_ratio <= 1.0) {
+                return Err(bad(
+                    name,
+                    text,
+                    "fatigue.degradation.stress_ratio",
+                    d.stress_ratio.to_string(),
+                    "a stress ratio in (0, 1]".into(),
+                ));
+            }
+            Ok((d.stress_ratio, read_degradation(&base.join(&d.file))?))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if sn.is_empty() && degradation.is_empty() {
+        return Err(bad(
+            name,
+            text,
+            "fatigue.sn",
+            "none".into(),
+            "an S–N file or at least one degradation curve".into(),
+        ));
+    }
+    Ok(FatigueData {
+        stage: f.clone(),
+        scene,
+        sn,
+        static_failures,
+        degradation,
+    })
 }
 
 /// The initial design must give the first surrogate enough points: 3 (the curve emulator's

@@ -104,6 +104,29 @@ impl StageContext<'_> {
         crate::scene::material_params(&file.material).map(|_| ())
     }
 
+    /// The stored record of the point, or `None` if it must be run. A record made against
+    /// other lab data is refused (its misfit is of those data).
+    fn stored(&self, k: &str, data: &str) -> Result<Option<Evaluation>> {
+        let Some(e) = self.db.get(k) else {
+            return Ok(None);
+        };
+        // Records written before fingerprints existed (`data` empty) are taken as made
+        // against these data.
+        match &e.data {
+            Some(d) if d != data => Err(Error::Input(InputError {
+                file: self.db.name(),
+                line: None,
+                field: format!("stage {} point {}", self.stage, e.key),
+                value: format!("run against other lab data (data fingerprint {d}, now {data})"),
+                allowed: "a record whose stored misfit is of these data: rerun with --fresh \
+                          (the old database is kept as evaluations.jsonl.old) or write to \
+                          another --out"
+                    .into(),
+            })),
+            _ => Ok(Some(e)),
+        }
+    }
+
     fn evaluate_one(
         &self,
         u: &[f64],
@@ -122,22 +145,8 @@ impl StageContext<'_> {
             ),
         };
         let k = key(self.stage, u, seeds, &self.fidelity, &context);
-        if let Some(e) = self.db.get(&k) {
-            // Records written before fingerprints existed (`data` empty) are taken as made
-            // against these data.
-            return match &e.data {
-                Some(d) if d != data => Err(Error::Input(InputError {
-                    file: self.db.name(),
-                    line: None,
-                    field: format!("stage {} point {}", self.stage, e.key),
-                    value: format!("run against other lab data (data fingerprint {d}, now {data})"),
-                    allowed: "a record whose stored misfit is of these data: rerun with --fresh \
-                              (the old database is kept as evaluations.jsonl.old) or write to \
-                              another --out"
-                        .into(),
-                })),
-                _ => Ok(e),
-            };
+        if let Some(e) = self.stored(&k, data)? {
+            return Ok(e);
         }
         let start = Instant::now();
         let mut file = self.scene.file.clone();
@@ -165,125 +174,119 @@ impl StageContext<'_> {
         scene.file.outputs.cracks_svg = false;
         scene.file.outputs.report_svg = false;
         scene.file.numerics.energy_balance = false;
-        let mut failures = Vec::new();
-        let mut packing_curves = Vec::new();
-        let (misfit, features, curve, dem_runs, lives) = match &self.data {
-            StageData::Monotonic(target) => {
-                let runs: Vec<_> = seeds
-                    .par_iter()
-                    .map(|&s| run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {}))
-                    .collect();
-                let mut curves = Vec::new();
-                let (mut fs, mut fe, mut n) = (0.0, 0.0, 0.0);
-                for (r, s) in runs.into_iter().zip(seeds) {
-                    match r {
-                        Ok(run) => {
-                            let dims = run.rig.dims();
-                            let c = &run.result.curve;
-                            curves.push((
-                                c.iter()
-                                    .map(|p| dims.flexural_strain(p.deflection))
-                                    .collect(),
-                                c.iter().map(|p| dims.flexural_stress(p.load)).collect(),
-                            ));
-                            fs += run.summary.flexural_strength_mpa;
-                            fe += run.summary.flexural_modulus_mpa;
-                            n += 1.0;
-                        }
-                        Err(e) => failures.push(format!("seed {s}: {e}")),
-                    }
-                }
-                if curves.is_empty() {
-                    (None, vec![], vec![], seeds.len(), vec![])
-                } else {
-                    let (m, mean) = target.misfit(&curves);
-                    let curve = target.grid.iter().copied().zip(mean).collect();
-                    if failures.is_empty() {
-                        packing_curves = curves
-                            .iter()
-                            .map(|c| mean_curve(std::slice::from_ref(c), &target.grid))
-                            .collect();
-                    }
-                    let features = vec![
-                        ("flexural_strength_mpa".to_string(), fs / n),
-                        ("flexural_modulus_mpa".to_string(), fe / n),
-                    ];
-                    (
-                        m.is_finite().then_some(m),
-                        features,
-                        curve,
-                        seeds.len(),
-                        vec![],
-                    )
-                }
-            }
-            StageData::Fatigue {
-                sn,
-                degradation,
-                weights,
-                ultimate,
-                caps,
-            } => {
-                let ratios = self.data.stress_ratios();
-                let runs = crate::lab::run_grid(&scene, &ratios, seeds, Some(ultimate), *caps);
-                let n_jobs = runs.len();
-                let mut lives = Vec::new();
-                for (sr, s, r) in runs {
-                    match r {
-                        Ok(run) => {
-                            let e0 = run.result.initial_modulus;
-                            lives.push(ModelLife {
-                                life: SnPoint {
-                                    stress_ratio: sr,
-                                    cycles: run.summary.cycles_to_failure,
-                                    runout: run.summary.runout,
-                                },
-                                degradation: run
-                                    .result
-                                    .cycles
-                                    .iter()
-                                    .map(|c| (c.cycle, if e0 > 0.0 { c.modulus / e0 } else { 0.0 }))
-                                    .collect(),
-                            });
-                        }
-                        Err(e) => failures.push(format!("seed {s} at SR {sr}: {e}")),
-                    }
-                }
-                let r_sn = sn_misfit(sn, &lives);
-                let r_deg = degradation_misfit(degradation, &lives);
-                let misfit = match (r_sn, r_deg) {
-                    (None, None) => None,
-                    (a, b) => Some(
-                        (weights.0 * a.unwrap_or(0.0).powi(2)
-                            + weights.1 * b.unwrap_or(0.0).powi(2))
-                        .sqrt(),
-                    ),
-                };
-                let mut features = vec![];
-                if let Some(a) = r_sn {
-                    features.push(("sn_misfit_decades".to_string(), a));
-                }
-                if let Some(b) = r_deg {
-                    features.push(("degradation_misfit".to_string(), b));
-                }
-                let curve = lives
-                    .iter()
-                    .map(|l| (l.life.stress_ratio, l.life.cycles))
-                    .collect();
-                // A point with a failed run at some ratio is not comparable with the others.
-                let misfit = if failures.is_empty() { misfit } else { None };
-                (misfit, features, curve, n_jobs, lives)
-            }
-        };
-        e.misfit = misfit;
-        e.dem_runs = dem_runs;
-        e.failures = failures;
-        e.features = features;
-        e.curve = curve;
-        e.lives = lives;
-        e.packing_curves = packing_curves;
+        match &self.data {
+            StageData::Monotonic(target) => run_monotonic_point(&scene, seeds, target, &mut e),
+            StageData::Fatigue { .. } => self.run_fatigue_point(&scene, seeds, &mut e),
+        }
         e.wall_s = start.elapsed().as_secs_f64();
         self.db.append(&e)?;
         Ok(e)
     }
+
+    /// Stage 2: the cyclic runs of a point at every tested stress ratio, their lives and
+    /// degradation, and the weighted S–N and degradation misfit, into `e`.
+    fn run_fatigue_point(&self, scene: &Scene, seeds: &[u64], e: &mut Evaluation) {
+        let StageData::Fatigue {
+            sn,
+            degradation,
+            weights,
+            ultimate,
+            caps,
+        } = &self.data
+        else {
+            return;
+        };
+        let ratios = self.data.stress_ratios();
+        let runs = crate::lab::run_grid(scene, &ratios, seeds, Some(ultimate), *caps);
+        e.dem_runs = runs.len();
+        for (sr, s, r) in runs {
+            match r {
+                Ok(run) => {
+                    let e0 = run.result.initial_modulus;
+                    e.lives.push(ModelLife {
+                        life: SnPoint {
+                            stress_ratio: sr,
+                            cycles: run.summary.cycles_to_failure,
+                            runout: run.summary.runout,
+                        },
+                        degradation: run
+                            .result
+                            .cycles
+                            .iter()
+                            .map(|c| (c.cycle, if e0 > 0.0 { c.modulus / e0 } else { 0.0 }))
+                            .collect(),
+                    });
+                }
+                Err(err) => e.failures.push(format!("seed {s} at SR {sr}: {err}")),
+            }
+        }
+        let r_sn = sn_misfit(sn, &e.lives);
+        let r_deg = degradation_misfit(degradation, &e.lives);
+        let misfit = match (r_sn, r_deg) {
+            (None, None) => None,
+            (a, b) => Some(
+                (weights.0 * a.unwrap_or(0.0).powi(2) + weights.1 * b.unwrap_or(0.0).powi(2))
+                    .sqrt(),
+            ),
+        };
+        if let Some(a) = r_sn {
+            e.features.push(("sn_misfit_decades".to_string(), a));
+        }
+        if let Some(b) = r_deg {
+            e.features.push(("degradation_misfit".to_string(), b));
+        }
+        e.curve = e
+            .lives
+            .iter()
+            .map(|l| (l.life.stress_ratio, l.life.cycles))
+            .collect();
+        // A point with a failed run at some ratio is not comparable with the others.
+        e.misfit = if e.failures.is_empty() { misfit } else { None };
+    }
+}
+
+/// Stage 1: the monotonic runs of a point on every packing, the misfit of their mean curve,
+/// the mean strength and modulus, and each packing's curve, into `e`.
+fn run_monotonic_point(scene: &Scene, seeds: &[u64], target: &MonotonicTarget, e: &mut Evaluation) {
+    e.dem_runs = seeds.len();
+    let runs: Vec<_> = seeds
+        .par_iter()
+        .map(|&s| run_monotonic_scene(&scene.clone().with_seed(s), &mut |_| {}))
+        .collect();
+    let mut curves = Vec::new();
+    let (mut fs, mut fe, mut n) = (0.0, 0.0, 0.0);
+    for (r, s) in runs.into_iter().zip(seeds) {
+        match r {
+            Ok(run) => {
+                let dims = run.rig.dims();
+                let c = &run.result.curve;
+                curves.push((
+                    c.iter()
+                        .map(|p| dims.flexural_strain(p.deflection))
+                        .collect(),
+                    c.iter().map(|p| dims.flexural_stress(p.load)).collect(),
+                ));
+                fs += run.summary.flexural_strength_mpa;
+                fe += run.summary.flexural_modulus_mpa;
+                n += 1.0;
+            }
+            Err(err) => e.failures.push(format!("seed {s}: {err}")),
+        }
+    }
+    if curves.is_empty() {
+        return;
+    }
+    let (m, mean) = target.misfit(&curves);
+    e.curve = target.grid.iter().copied().zip(mean).collect();
+    if e.failures.is_empty() {
+        e.packing_curves = curves
+            .iter()
+            .map(|c| mean_curve(std::slice::from_ref(c), &target.grid))
+            .collect();
+    }
+    e.features = vec![
+        ("flexural_strength_mpa".to_string(), fs / n),
+        ("flexural_modulus_mpa".to_string(), fe / n),
+    ];
+    e.misfit = m.is_finite().then_some(m);
 }

@@ -44,7 +44,7 @@ use misfit::MonotonicTarget;
 use params::Parameter;
 use pivot::{ParisPivot, RidgePoint, paris_indices, paris_pivot};
 use posterior::{Marginal, Posterior, is_identifiable, noise_scale};
-use stage::{SearchOutcome, SearchPlan, SurrogateKind, search};
+use stage::{SearchOutcome, SearchPlan, SurrogateKind};
 
 use crate::ensemble::member_seed;
 use crate::error::{Error, Result};
@@ -180,14 +180,12 @@ pub struct CalibrationSummary {
 pub struct CalibrationRun {
     /// The summary.
     pub summary: CalibrationSummary,
-    /// Stage-1 search.
-    pub monotonic: SearchOutcome,
-    /// Stage-1 confirmation.
-    pub monotonic_confirm: Evaluation,
+    /// Stage 1 as it ran.
+    pub monotonic: StageRun,
     /// Stage-1 data target.
     pub target: MonotonicTarget,
-    /// Stage-2 search and confirmation.
-    pub fatigue: Option<(SearchOutcome, Evaluation)>,
+    /// Stage 2 as it ran, if the campaign has one.
+    pub fatigue: Option<StageRun>,
     /// Calibrated monotonic scene.
     pub calibrated_scene: Scene,
     /// Calibrated cyclic scene (stage 2).
@@ -216,7 +214,84 @@ pub trait CampaignObserver: Sync {
     fn note(&self, text: &str);
 }
 
-/// Runs a campaign, keeping every DEM evaluation in `db` (and reusing those it holds).
+/// One stage as it ran: its search, the optimum on fresh packings, and the summary.
+pub struct StageRun {
+    /// The search (design, infill, surrogate, optimum).
+    pub search: SearchOutcome,
+    /// The calibrated point on fresh (confirmation) packings.
+    pub confirm: Evaluation,
+    /// What `summary.json` reports of the stage.
+    pub summary: StageSummary,
+}
+
+/// What one stage needs besides its data: the problem (scene, free parameters, data and the
+/// store of DEM evaluations), and how to search it.
+struct StageSpec<'a> {
+    /// Stage name in progress reports.
+    label: &'static str,
+    /// The problem: DEM evaluations of points against the stage's data.
+    context: StageContext<'a>,
+    /// The search settings.
+    plan: SearchPlan,
+    /// The surrogate.
+    surrogate: SurrogateKind,
+    /// Calibration packings, and how many of them the initial design runs on.
+    seeds: (Vec<u64>, usize),
+    /// Confirmation packings.
+    fresh: Vec<u64>,
+    /// Misfit expected at the truth from the data's scatter, and the posterior's floor.
+    expected: (Option<f64>, f64),
+    /// Target misfit for the runs-to-target count.
+    target: f64,
+    /// Seed of the posterior sample.
+    seed: u64,
+}
+
+/// Runs one stage: search, confirmation on fresh packings, posterior and summary (the
+/// executor of the problem a [`StageSpec`] describes).
+fn run_stage(spec: &StageSpec, observer: &dyn CampaignObserver) -> Result<StageRun> {
+    let (seeds, design) = (&spec.seeds.0, spec.seeds.1);
+    let ctx = &spec.context;
+    let search = stage::search(
+        spec.plan,
+        &spec.surrogate,
+        &|pts, purpose| {
+            let s = if purpose == Purpose::Design {
+                &seeds[..design]
+            } else {
+                &seeds[..]
+            };
+            ctx.evaluate(pts, s, purpose)
+        },
+        &|u| ctx.feasible(u).is_ok(),
+        &|done, total| observer.progress(spec.label, done, total),
+    )?;
+    let confirm = ctx
+        .evaluate(
+            std::slice::from_ref(&search.optimum),
+            &spec.fresh,
+            Purpose::Confirm,
+        )?
+        .remove(0);
+    let noise = noise_scale(spec.expected.0, search.optimum_misfit, spec.expected.1);
+    let summary = summarise(
+        &search,
+        &confirm,
+        ctx.params,
+        (spec.expected.0, noise),
+        spec.target,
+        spec.seed,
+    );
+    Ok(StageRun {
+        search,
+        confirm,
+        summary,
+    })
+}
+
+/// Runs a campaign, keeping every DEM evaluation in `db` (and reusing those it holds): stage
+/// 1 on the monotonic curves, then, if the campaign has one, stage 2 on the fatigue data with
+/// the stage-1 material.
 pub fn run_campaign(
     c: &Campaign,
     db: &dyn RunStore,
@@ -225,116 +300,188 @@ pub fn run_campaign(
 ) -> Result<CalibrationRun> {
     let start = Instant::now();
     let fidelity = fidelity_label(c);
-    let m = &c.file.monotonic;
-    let d1 = m.parameters.len();
     let target = MonotonicTarget::new(&c.curves);
+    let one = run_stage(
+        &monotonic_stage(c, db, &fidelity, &target, opts.targets.0),
+        observer,
+    )?;
+    let m = &c.file.monotonic;
+    let mut calibrated_scene = c.monotonic_scene.clone();
+    let stage1_values = params::apply(
+        &mut calibrated_scene.file,
+        &m.parameters,
+        &one.search.optimum,
+    );
+    let mut two = None;
+    if let Some(f) = &c.fatigue {
+        let t = fatigue_stage(
+            c,
+            f,
+            db,
+            &fidelity,
+            &stage1_values,
+            opts.targets.1,
+            observer,
+        )?;
+        // The calibrated material also goes into the monotonic scene.
+        calibrated_scene.file.fatigue = t.calibrated.file.fatigue.clone();
+        two = Some(t);
+    }
+    let dem_evaluations = one.summary.dem_runs + two.as_ref().map_or(0, |t| t.run.summary.dem_runs);
+    let mut q2 = vec![("monotonic".to_string(), one.summary.surrogate_q2)];
+    if let Some(t) = &two {
+        q2.push(("fatigue".into(), t.run.summary.surrogate_q2));
+    }
+    let summary = CalibrationSummary {
+        campaign: c.file.name.clone(),
+        campaign_file: c.path.display().to_string(),
+        fidelity,
+        monotonic: one.summary.clone(),
+        fatigue: two.as_ref().map(|t| t.run.summary.clone()),
+        sn_static_failures: c
+            .fatigue
+            .as_ref()
+            .map_or(vec![], |f| f.static_failures.clone()),
+        fatigue_data_scatter: two.as_ref().map(|t| t.scatter),
+        dem_evaluations,
+        dem_evaluations_reused: db.reused_runs(),
+        surrogate_q2: q2,
+        dem_wall_s: db.used_wall_s(),
+        wall_s: start.elapsed().as_secs_f64(),
+        threads: rayon::current_num_threads(),
+    };
+    Ok(CalibrationRun {
+        summary,
+        monotonic: one,
+        target,
+        calibrated_scene,
+        calibrated_cyclic: two.as_ref().map(|t| t.calibrated.clone()),
+        fatigue: two.map(|t| t.run),
+    })
+}
+
+/// Stage 1: the monotonic curves, with the curve emulator and a mixed-fidelity design if
+/// the campaign asks for one.
+fn monotonic_stage<'a>(
+    c: &'a Campaign,
+    db: &'a dyn RunStore,
+    fidelity: &str,
+    target: &'a MonotonicTarget,
+    target_misfit: f64,
+) -> StageSpec<'a> {
+    let m = &c.file.monotonic;
+    let d = m.parameters.len();
     let seeds = calibration_seeds(c.file.seed, 1, m.specimens);
     let design_packings = m.design_packings().min(seeds.len());
-    let ctx = StageContext {
-        stage: "monotonic",
-        scene: &c.monotonic_scene,
-        params: &m.parameters,
-        fidelity: fidelity.clone(),
-        db,
-        data: StageData::Monotonic(&target),
-    };
-    let plan = SearchPlan {
-        dims: d1,
-        initial: m.initial_points.unwrap_or(10 * d1),
-        infill: m.infill_points,
-        exploit_every: m.exploit_every,
-        seed: c.file.seed,
-    };
-    let s1 = search(
-        plan,
-        &SurrogateKind::Curve(
-            target.mean.clone(),
-            (design_packings < seeds.len()).then_some(design_packings),
-        ),
-        &|pts, purpose| {
-            let s = if purpose == Purpose::Design {
-                &seeds[..design_packings]
-            } else {
-                &seeds[..]
-            };
-            ctx.evaluate(pts, s, purpose)
-        },
-        &|u| ctx.feasible(u).is_ok(),
-        &|done, total| observer.progress("stage 1 (monotonic)", done, total),
-    )?;
-    let fresh = confirmation_seeds(c.file.seed, 1, m.confirm_specimens);
-    let confirm1 = ctx
-        .evaluate(std::slice::from_ref(&s1.optimum), &fresh, Purpose::Confirm)?
-        .remove(0);
     // Misfit expected at the truth from packing scatter alone: data mean over `beams`, model
     // mean over `specimens` packings.
     let expected =
         target.beam_scatter * (1.0 / target.beams.max(1) as f64 + 1.0 / m.specimens as f64).sqrt();
-    let noise1 = noise_scale(Some(expected), s1.optimum_misfit, 1e-3);
-    let sum1 = summarise(
-        &s1,
-        &confirm1,
-        &m.parameters,
-        ((target.beams > 1).then_some(expected), noise1),
-        opts.targets.0,
-        c.file.seed,
-    );
+    StageSpec {
+        label: "stage 1 (monotonic)",
+        context: StageContext {
+            stage: "monotonic",
+            scene: &c.monotonic_scene,
+            params: &m.parameters,
+            fidelity: fidelity.to_string(),
+            db,
+            data: StageData::Monotonic(target),
+        },
+        plan: SearchPlan {
+            dims: d,
+            initial: m.initial_points.unwrap_or(10 * d),
+            infill: m.infill_points,
+            exploit_every: m.exploit_every,
+            seed: c.file.seed,
+        },
+        surrogate: SurrogateKind::Curve(
+            target.mean.clone(),
+            (design_packings < seeds.len()).then_some(design_packings),
+        ),
+        seeds: (seeds, design_packings),
+        fresh: confirmation_seeds(c.file.seed, 1, m.confirm_specimens),
+        expected: ((target.beams > 1).then_some(expected), 1e-3),
+        target: target_misfit,
+        seed: c.file.seed,
+    }
+}
 
-    let mut calibrated_scene = c.monotonic_scene.clone();
-    let stage1_values = params::apply(&mut calibrated_scene.file, &m.parameters, &s1.optimum);
+/// Stage 2 as it ran, with what it adds to the campaign's outputs.
+struct FatigueStageRun {
+    run: StageRun,
+    scatter: scatter::FatigueScatter,
+    calibrated: Scene,
+}
 
-    let mut fatigue = None;
-    let mut calibrated_cyclic = None;
-    let mut sum2 = None;
-    let mut fatigue_scatter = None;
-    if let Some(f) = &c.fatigue {
-        let st = &f.stage;
-        let mut scene = f.scene.clone();
-        for (name, v) in &stage1_values {
-            if let Some(p) = m.parameters.iter().find(|p| &p.name == name) {
-                for field in p.fields() {
-                    params::set(&mut scene.file, field, *v);
-                }
+/// Stage 2: the S–N points and degradation curves, on the cyclic scene with the stage-1
+/// material; P_ult of every packing first (from the store, or a monotonic DEM run).
+///
+/// Long because stage 2 first runs P_ult on every packing and builds its caps and noise scale.
+fn fatigue_stage(
+    c: &Campaign,
+    f: &campaign::FatigueData,
+    db: &dyn RunStore,
+    fidelity: &str,
+    stage1_values: &[(String, f64)],
+    target_misfit: f64,
+    observer: &dyn CampaignObserver,
+) -> Result<FatigueStageRun> {
+    let m = &c.file.monotonic;
+    let st = &f.stage;
+    let mut scene = f.scene.clone();
+    for (name, v) in stage1_values {
+        if let Some(p) = m.parameters.iter().find(|p| &p.name == name) {
+            for field in p.fields() {
+                params::set(&mut scene.file, field, *v);
             }
         }
-        let seeds2 = calibration_seeds(c.file.seed, 2, st.specimens);
-        for t in &f.static_failures {
-            observer.note(&format!(
-                "{}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
-                c.path.display(),
-                t.stress_ratio,
-                t.cycles,
-                st.static_failure_cycles
-            ));
-        }
-        if st.specimens == 1 {
-            observer.note(&format!(
-                "{}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): the fit follows that packing's own lives, and its ranges are wide (docs/calibration.md)",
-                c.path.display()
-            ));
-        }
-        let fresh2 = confirmation_seeds(c.file.seed, 2, st.confirm_specimens);
-        let all_seeds: Vec<u64> = seeds2.iter().chain(&fresh2).copied().collect();
-        let fidelity = st
-            .fidelity
-            .map_or(fidelity.clone(), |p| format!("{p:?}").to_lowercase());
-        let material = format!(
-            "{} {:?}",
-            crate::solver::model_revision_tag(),
-            scene.file.material
-        );
-        let ult: Vec<(u64, f64)> = all_seeds
-            .par_iter()
-            .map(|&s| ultimate(db, &scene, s, &fidelity, &material).map(|p| (s, p)))
-            .collect::<Result<_>>()?;
-        let caps = st.life_cap.map(|factor| {
-            let max_cycles = match &scene.file.test {
-                crate::scene::TestSection::Cyclic(t) => t.max_cycles,
-                _ => f64::INFINITY,
-            };
-            misfit::life_caps(&f.sn, &f.degradation, factor, max_cycles)
-        });
-        let ctx2 = StageContext {
+    }
+    for t in &f.static_failures {
+        observer.note(&format!(
+            "{}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
+            c.path.display(),
+            t.stress_ratio,
+            t.cycles,
+            st.static_failure_cycles
+        ));
+    }
+    if st.specimens == 1 {
+        observer.note(&format!(
+            "{}: stage 2 runs one packing per stress ratio (fatigue.specimens = 1): the fit follows that packing's own lives, and its ranges are wide (docs/calibration.md)",
+            c.path.display()
+        ));
+    }
+    let seeds = calibration_seeds(c.file.seed, 2, st.specimens);
+    let fresh = confirmation_seeds(c.file.seed, 2, st.confirm_specimens);
+    let all_seeds: Vec<u64> = seeds.iter().chain(&fresh).copied().collect();
+    let fidelity = st
+        .fidelity
+        .map_or(fidelity.to_string(), |p| format!("{p:?}").to_lowercase());
+    let material = format!(
+        "{} {:?}",
+        crate::solver::model_revision_tag(),
+        scene.file.material
+    );
+    let ult: Vec<(u64, f64)> = all_seeds
+        .par_iter()
+        .map(|&s| ultimate(db, &scene, s, &fidelity, &material).map(|p| (s, p)))
+        .collect::<Result<_>>()?;
+    let caps = st.life_cap.map(|factor| {
+        let max_cycles = match &scene.file.test {
+            crate::scene::TestSection::Cyclic(t) => t.max_cycles,
+            _ => f64::INFINITY,
+        };
+        misfit::life_caps(&f.sn, &f.degradation, factor, max_cycles)
+    });
+    // Noise scale: the data's own test-to-test scatter (module `scatter`), as stage 1 uses
+    // the beam-to-beam scatter, or the optimum's misfit if larger; at least 0.05.
+    let scatter = scatter::FatigueScatter::of(&f.sn, &f.degradation);
+    let expected = scatter.expected_misfit((st.sn_weight, st.degradation_weight), st.specimens);
+    let d = st.parameters.len();
+    let n_seeds = seeds.len();
+    let spec = StageSpec {
+        label: "stage 2 (fatigue)",
+        context: StageContext {
             stage: "fatigue",
             scene: &scene,
             params: &st.parameters,
@@ -347,81 +494,30 @@ pub fn run_campaign(
                 ultimate: &ult,
                 caps: caps.as_deref(),
             },
-        };
-        let d2 = st.parameters.len();
-        let plan2 = SearchPlan {
-            dims: d2,
-            initial: st.initial_points.unwrap_or(10 * d2),
+        },
+        plan: SearchPlan {
+            dims: d,
+            initial: st.initial_points.unwrap_or(10 * d),
             infill: st.infill_points,
             exploit_every: st.exploit_every,
             seed: c.file.seed.wrapping_add(2),
-        };
-        let s2 = search(
-            plan2,
-            &SurrogateKind::LogMisfit,
-            &|pts, purpose| ctx2.evaluate(pts, &seeds2, purpose),
-            &|u| ctx2.feasible(u).is_ok(),
-            &|done, total| observer.progress("stage 2 (fatigue)", done, total),
-        )?;
-        let confirm2 = ctx2
-            .evaluate(std::slice::from_ref(&s2.optimum), &fresh2, Purpose::Confirm)?
-            .remove(0);
-        // Noise scale: the data's own test-to-test scatter (module `scatter`), as stage 1 uses
-        // the beam-to-beam scatter, or the optimum's misfit if larger; at least 0.05.
-        let fs = scatter::FatigueScatter::of(&f.sn, &f.degradation);
-        let expected2 = fs.expected_misfit((st.sn_weight, st.degradation_weight), st.specimens);
-        let noise2 = noise_scale(expected2, s2.optimum_misfit, 0.05);
-        fatigue_scatter = Some(fs);
-        let mut s = summarise(
-            &s2,
-            &confirm2,
-            &st.parameters,
-            (expected2, noise2),
-            opts.targets.1,
-            c.file.seed + 2,
-        );
-        s.dem_runs += all_seeds.len();
-        sum2 = Some(s);
-        let mut cyc = scene.clone();
-        params::apply(&mut cyc.file, &st.parameters, &s2.optimum);
-        // The calibrated material also goes into the monotonic scene.
-        let fs = cyc.file.fatigue.clone();
-        calibrated_scene.file.fatigue = fs;
-        calibrated_cyclic = Some(cyc);
-        fatigue = Some((s2, confirm2));
-    }
-    let dem_evaluations = sum1.dem_runs + sum2.as_ref().map_or(0, |s| s.dem_runs);
-    let reused = db.reused_runs();
-    let mut q2 = vec![("monotonic".to_string(), sum1.surrogate_q2)];
-    if let Some(s) = &sum2 {
-        q2.push(("fatigue".into(), s.surrogate_q2));
-    }
-    let summary = CalibrationSummary {
-        campaign: c.file.name.clone(),
-        campaign_file: c.path.display().to_string(),
-        fidelity,
-        monotonic: sum1,
-        fatigue: sum2,
-        sn_static_failures: c
-            .fatigue
-            .as_ref()
-            .map_or(vec![], |f| f.static_failures.clone()),
-        fatigue_data_scatter: fatigue_scatter,
-        dem_evaluations,
-        dem_evaluations_reused: reused,
-        surrogate_q2: q2,
-        dem_wall_s: db.used_wall_s(),
-        wall_s: start.elapsed().as_secs_f64(),
-        threads: rayon::current_num_threads(),
+        },
+        surrogate: SurrogateKind::LogMisfit,
+        seeds: (seeds, n_seeds),
+        fresh,
+        expected: (expected, 0.05),
+        target: target_misfit,
+        seed: c.file.seed + 2,
     };
-    Ok(CalibrationRun {
-        summary,
-        monotonic: s1,
-        monotonic_confirm: confirm1,
-        target,
-        fatigue,
-        calibrated_scene,
-        calibrated_cyclic,
+    let mut run = run_stage(&spec, observer)?;
+    // The P_ult runs count among the stage's DEM runs.
+    run.summary.dem_runs += all_seeds.len();
+    let mut calibrated = scene.clone();
+    params::apply(&mut calibrated.file, &st.parameters, &run.search.optimum);
+    Ok(FatigueStageRun {
+        run,
+        scatter,
+        calibrated,
     })
 }
 

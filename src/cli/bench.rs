@@ -80,6 +80,8 @@ struct Case {
 }
 
 /// Executes `cemdem bench`.
+///
+/// Long because it validates every argument, runs each case in a child process and prints the table.
 pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     use super::args;
     args::count("--steps", a.steps, 1, 10_000_000)?;

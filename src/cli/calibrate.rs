@@ -99,6 +99,8 @@ impl CampaignObserver for Bars {
 }
 
 /// Executes `cemdem calibrate`.
+///
+/// Long because it prints every fitted parameter and the Nelder–Mead baseline's starts.
 pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
     super::args::threads("--threads", a.threads)?;
     super::args::number("--target", a.target, 0.0, 10.0, true)?;

@@ -40,6 +40,8 @@ pub struct EnsembleArgs {
 pub const MAX_SAMPLES: u64 = 10_000;
 
 /// Executes `cemdem ensemble`.
+///
+/// Long because it validates the arguments, drives the progress bar and prints the statistics.
 pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
     let start = Instant::now();
     args::count("--samples", a.samples as u64, 1, MAX_SAMPLES)?;

@@ -104,6 +104,7 @@ pub fn load_inputs(dirs: &[PathBuf]) -> Result<Inputs> {
     Ok(inputs)
 }
 
+/// Long because every column of an ensemble table is read and checked by name.
 fn load_ensemble(d: &Path, inputs: &mut Inputs) -> Result<()> {
     let s = read_json(&d.join("summary.json"))?;
     let g = &s["groups"][0];

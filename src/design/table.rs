@@ -50,6 +50,8 @@ pub struct DesignTable {
 const PRESUMPTIVE: &str = "Austroads presumptive relation N = RF·[(113000/E^0.804 + 191)/με]^12 at the material's modulus (recalled, not verified)";
 
 /// Builds the table.
+///
+/// Long because one row per design quantity, each with its source, in the order of the table.
 pub fn build(material: &str, inputs: &Inputs, rf: &[Reliability]) -> DesignTable {
     let mut rows = Vec::new();
     let mut notes = Vec::new();

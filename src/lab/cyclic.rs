@@ -212,6 +212,8 @@ fn apply_jump(s: &mut Solver<DamagePlasticFatigue>, rates: &[CycleRate], jump: f
 }
 
 /// Runs the cyclic test. `progress` receives the fraction of `max_cycles` on a log scale.
+///
+/// Long because the cycle loop keeps every end-of-test rule (modulus drop, collapse, runout) in one place.
 pub fn run_cyclic(
     s: &mut Solver<DamagePlasticFatigue>,
     rig: &Rig,

@@ -77,6 +77,8 @@ pub struct MonotonicResult {
 }
 
 /// Runs the test. `progress` receives the fraction of the deflection budget used.
+///
+/// Long because the step loop keeps the recording, the runtime guards and every stop rule in one place.
 pub fn run_monotonic<L: BondLaw>(
     s: &mut Solver<L>,
     rig: &Rig,

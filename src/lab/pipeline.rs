@@ -111,6 +111,8 @@ pub struct CyclicRun {
 }
 
 /// Runs a cyclic scene on the current rayon pool.
+///
+/// Long because it builds the cyclic programme from the scene and fills the summary field by field.
 pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<CyclicRun> {
     let start = Instant::now();
     let TestSection::Cyclic(t) = &scene.file.test else {

@@ -5,13 +5,13 @@
 use std::path::{Path, PathBuf};
 
 use super::files::write_file_atomic;
-use crate::calibrate::CalibrationRun;
 use crate::calibrate::campaign::Campaign;
 use crate::calibrate::database::Evaluation;
 use crate::calibrate::direct::DirectOutcome;
 use crate::calibrate::params::{self, Parameter};
 use crate::calibrate::pivot::{ParisPivot, paris_indices};
 use crate::calibrate::stage::SearchOutcome;
+use crate::calibrate::{CalibrationRun, StageRun};
 use crate::error::{Error, Result};
 use crate::report::calibration_svg::Series;
 use crate::scene::Scene;
@@ -68,6 +68,14 @@ fn header(c: &Campaign, what: &str) -> String {
 
 /// Writes every output of a calibration into `out`; returns the files written.
 pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = scene_files(run, c, out)?;
+    files.extend(monotonic_figures(run, c, out)?);
+    files.extend(fatigue_figures(run, c, out)?);
+    Ok(files)
+}
+
+/// `calibrated.toml`, `calibrated_cyclic.toml` (stage 2) and `summary.json`.
+fn scene_files(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
     let base = c.path.parent().unwrap_or(Path::new("."));
     let mut files = Vec::new();
     let m = &c.file.monotonic;
@@ -78,7 +86,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     let text = calibrated_scene_text(
         &base.join(&m.scene),
         out,
-        &[(&m.parameters, &run.monotonic.optimum)],
+        &[(&m.parameters, &run.monotonic.search.optimum)],
         fat_section.as_ref(),
         c.file.fidelity,
         &header(c, "Monotonic scene"),
@@ -86,12 +94,12 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     let p = out.join("calibrated.toml");
     write_file_atomic(&p, text.as_bytes())?;
     files.push(p);
-    if let (Some(f), Some((s2, _))) = (&c.fatigue, &run.fatigue) {
+    if let (Some(f), Some(StageRun { search: s2, .. })) = (&c.fatigue, &run.fatigue) {
         let text = calibrated_scene_text(
             &base.join(&f.stage.scene),
             out,
             &[
-                (&m.parameters, &run.monotonic.optimum),
+                (&m.parameters, &run.monotonic.search.optimum),
                 (&f.stage.parameters, &s2.optimum),
             ],
             None,
@@ -107,7 +115,15 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     let p = out.join("summary.json");
     write_file_atomic(&p, json.as_bytes())?;
     files.push(p);
+    Ok(files)
+}
 
+/// Stage 1's figures: the lab curves against the calibrated model, convergence and traces.
+///
+/// Long because the lab beams, their mean and the model curves are assembled as series.
+fn monotonic_figures(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let m = &c.file.monotonic;
     // Stage 1: data against the calibrated model.
     let mut series: Vec<Series> = c
         .curves
@@ -147,6 +163,7 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     };
     if let Some(opt) = run
         .monotonic
+        .search
         .evaluations
         .iter()
         .rev()
@@ -166,10 +183,10 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     series.push(Series {
         label: format!(
             "model, {} fresh packings (misfit {:.3})",
-            run.monotonic_confirm.seeds.len(),
-            run.monotonic_confirm.misfit.unwrap_or(f64::NAN)
+            run.monotonic.confirm.seeds.len(),
+            run.monotonic.confirm.misfit.unwrap_or(f64::NAN)
         ),
-        points: model(&run.monotonic_confirm),
+        points: model(&run.monotonic.confirm),
         colour: 3,
         line: true,
         hollow: false,
@@ -191,12 +208,28 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     files.extend(stage_figures(
         out,
         "monotonic",
-        &run.monotonic,
+        &run.monotonic.search,
         &m.parameters,
         run.summary.monotonic.target_misfit,
     )?);
+    Ok(files)
+}
 
-    if let (Some(f), Some((s2, confirm))) = (&c.fatigue, &run.fatigue) {
+/// Stage 2's figures: S–N and degradation against the calibrated model, convergence,
+/// traces and the Paris ridge.
+///
+/// Long because one figure after another (S–N, degradation, convergence, traces, ridge), each a short block of series.
+fn fatigue_figures(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    if let (
+        Some(f),
+        Some(StageRun {
+            search: s2,
+            confirm,
+            ..
+        }),
+    ) = (&c.fatigue, &run.fatigue)
+    {
         let mut series = vec![];
         let (fail, runout): (Vec<&crate::scene::lab_data::SnPoint>, Vec<_>) =
             f.sn.iter().partition(|p| !p.runout);
@@ -335,6 +368,8 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
 
 /// `ridge_fatigue.svg`: the evaluated (m, C) points by misfit tercile, the line of constant
 /// Paris rate at ΔK* through the calibrated point, the calibrated point and the truth.
+///
+/// Long because the ridge figure's terciles, pivot line, points and truth are assembled as series.
 fn ridge_figure(
     out: &Path,
     s: &SearchOutcome,

@@ -154,7 +154,10 @@ pub fn write_monotonic_study(s: &MonotonicStudy, scene: &str, out: &Path) -> Res
         csv.push_str(&line(o, Some(e), *p));
     }
     write_file(&dir.file("error_vs_runtime.csv"), csv.as_bytes())?;
-    write_svg(&dir.file("error_vs_runtime.svg"), &monotonic_study_svg(s, scene)?)?;
+    write_svg(
+        &dir.file("error_vs_runtime.svg"),
+        &monotonic_study_svg(s, scene)?,
+    )?;
     dir.commit()?;
     write_index(out, "cemdem study — figures")?;
     Ok(())

@@ -28,6 +28,8 @@ pub struct TwinRequest {
 
 /// Runs the twin beams and writes their files (`beam_<seed>.csv`, or `sn.csv` and
 /// `degradation_sr<ratio>_<seed>.csv`); `report` is told of each file and each failed run.
+///
+/// Long because the two data formats (curves; S–N and degradation) with their provenance headers.
 pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Result<()> {
     let cmd = &req.command;
     std::fs::create_dir_all(&req.out).map_err(|e| crate::error::Error::io(&req.out, e))?;

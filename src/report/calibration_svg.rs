@@ -50,6 +50,8 @@ fn tick(v: f64) -> String {
 }
 
 /// An x–y figure of several series, with optional log axes.
+///
+/// Long because the ranges and the four linear/log axis combinations of plotters' typed charts.
 pub fn xy_svg(
     title: &str,
     (x_desc, y_desc): (&str, &str),

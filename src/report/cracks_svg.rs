@@ -8,6 +8,8 @@ use crate::lab::{BeamPicture, CrackMode};
 
 /// Writes `cracks.svg`: x and y in mm, discs grey; cracked bonds (D ≥ 0.5) as thin marks and
 /// broken bonds as thick ones, red for tension and blue for shear.
+///
+/// Long because plotters' builder chain for discs, rollers, four crack classes and the legend.
 pub fn cracks_svg(pic: &BeamPicture, title: &str) -> Result<String> {
     let mut svg = String::new();
     {

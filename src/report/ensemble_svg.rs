@@ -61,6 +61,8 @@ pub fn ecdf_svg(values: &[f64], x_desc: &str, title: &str) -> Result<String> {
 
 /// Writes the P–S–N diagram: members (runouts hollow), the E739 median line, its 95 %
 /// confidence band and the 10 % and 90 % survival curves.
+///
+/// Long because the P–S–N figure draws the band, three lines, failures, runouts and the legend.
 pub fn psn_svg(members: &[Member], s: &EnsembleSummary) -> Result<String> {
     let mut svg = String::new();
     {

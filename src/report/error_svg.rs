@@ -49,6 +49,8 @@ pub fn error_chart<'a, 'b>(
 
 /// The monotonic study's figure of `scene`: each error of each setting against its wall
 /// time, with the Pareto front of the worst error; the legend below the chart.
+///
+/// Long because plotters' builder chain for four error series, the front, labels and legend.
 pub fn monotonic_study_svg(s: &MonotonicStudy, scene: &str) -> Result<String> {
     let series = [
         ("flexural strength", BLUE),

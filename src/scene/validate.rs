@@ -61,6 +61,14 @@ pub fn validate_file(f: &SceneFile, file: &str) -> Result<(), InputError> {
 
 pub(super) fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), InputError> {
     let c = Checker { text, file };
+    specimen(&c, f)?;
+    material(&c, f)?;
+    test(&c, f)?;
+    numerics(&c, f)
+}
+
+/// `[specimen]`: sizes, porosity, tolerances, and at most [`MAX_DISCS`] discs.
+fn specimen(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
     let s = &f.specimen;
     let inf = f64::INFINITY;
     c.open("specimen", "length_mm", s.length_mm, 0.0, inf)?;
@@ -117,6 +125,12 @@ pub(super) fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), Inpu
     )?;
     c.open("specimen", "bond_gap_ratio", s.bond_gap_ratio, 0.0, 1.0)?;
 
+    Ok(())
+}
+
+/// `[material]`: every contact parameter, and C0 > σt0 tanφ.
+fn material(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
+    let inf = f64::INFINITY;
     let m = &f.material;
     c.open(
         "material",
@@ -180,6 +194,12 @@ pub(super) fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), Inpu
         ));
     }
 
+    Ok(())
+}
+
+/// `[test]` (and `[fatigue]` for a cyclic test).
+fn test(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
+    let (inf, s, file) = (f64::INFINITY, &f.specimen, c.file);
     match &f.test {
         TestSection::Cyclic(t) => {
             let sec = "test";
@@ -247,6 +267,12 @@ pub(super) fn validate(f: &SceneFile, text: &str, file: &str) -> Result<(), Inpu
         }
     }
 
+    Ok(())
+}
+
+/// `[numerics]`.
+fn numerics(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
+    let (inf, s) = (f64::INFINITY, &f.specimen);
     let n = &f.numerics;
     c.open("numerics", "time_step_factor", n.time_step_factor, 0.0, inf)?;
     c.from("numerics", "damping", n.damping, 0.0, 1.0)?;

@@ -112,6 +112,7 @@ pub fn update_dissipation(
     (plastic, release * (after.damage - before.damage))
 }
 
+/// Long because the return mapping's open and closed branches and the apex return share their flow direction.
 #[cold]
 #[inline(never)]
 fn plastic_return(

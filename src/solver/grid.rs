@@ -6,6 +6,8 @@
 //! the result does not depend on insertion order.
 
 /// Finds all pairs (i < j) whose surface gap is at most `reach` (m).
+///
+/// Long because the cell-grid search of small discs and the brute-force pass of large ones, one kernel.
 pub fn pairs_within(x: &[f64], y: &[f64], r: &[f64], reach: f64) -> Vec<(u32, u32)> {
     let n = x.len();
     if n == 0 {

@@ -24,6 +24,8 @@ impl<L: BondLaw> Solver<L> {
     }
 
     /// The step; with `TRACK`, the pair passes also return what they dissipated.
+    ///
+    /// Long because the three passes of a step and their parallel decomposition read in order.
     fn step_with<const TRACK: bool>(&mut self) {
         let dt = self.numerics.dt;
         let step = self.step_count.min(u32::MAX as u64 - 1) as u32;

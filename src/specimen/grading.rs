@@ -22,6 +22,8 @@ pub struct Grading {
 
 impl Grading {
     /// Parses a grading table from text; `file` is used in error messages.
+    ///
+    /// Long because every malformed line of a sieve table gets its own message.
     pub fn parse(text: &str, file: &str) -> Result<Self, InputError> {
         let err = |line: usize, field: &str, value: &str, allowed: &str| InputError {
             file: file.to_string(),

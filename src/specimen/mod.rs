@@ -47,6 +47,8 @@ pub struct Specimen {
 /// Packs the discs and bonds every pair whose gap is at most `bond_gap_ratio × min(Ri, Rj)`
 /// (contact_model.md §3.2). Fails with `no_contact_network` if the largest bonded cluster
 /// holds less than half of the discs.
+///
+/// Long because packing, bonding, the largest-cluster filter and the statistics in one pass.
 pub fn generate(spec: &PackingSpec, bond_gap_ratio: f64) -> Result<Specimen> {
     let mut packing = pack(spec)?;
     let (x, y, r) = (&packing.x, &packing.y, &packing.r);

@@ -120,6 +120,8 @@ pub fn disc_sizes(spec: &PackingSpec, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<Si
 }
 
 /// Generates and relaxes a packing.
+///
+/// Long because the packing algorithm's stages (sizes, placement, growth, relaxation) read in order.
 pub fn pack(spec: &PackingSpec) -> Result<Packing> {
     let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let (diameters, classes) = disc_sizes(spec, &mut rng);
