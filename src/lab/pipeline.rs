@@ -148,8 +148,8 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
     // Load / roller-travel stiffness: the monotonic chord if measured, else beam theory
     // with E = 0.35 E0 (what the default packing gives); the servo re-measures it each cycle.
     let guess = chord.unwrap_or_else(|| {
-        let i = rig.width * rig.depth.powi(3) / 12.0;
-        1296.0 * 0.35 * params.contact_modulus * i / (23.0 * rig.span.powi(3))
+        rig.dims()
+            .beam_theory_stiffness(0.35, params.contact_modulus)
     });
     let p_max = t.stress_ratio * p_ult;
     let prog = CyclicProgram {
@@ -267,8 +267,10 @@ pub fn ultimate_load(scene: &Scene) -> Result<(f64, f64)> {
         &lab::monotonic_program(scene),
         &mut |_| {},
     )?;
-    let k = r.flexural_modulus * 108.0 * rig.width * rig.depth.powi(3) / (23.0 * rig.span.powi(3));
-    Ok((r.peak_load, k))
+    Ok((
+        r.peak_load,
+        rig.dims().stiffness_of_modulus(r.flexural_modulus),
+    ))
 }
 
 /// S–N points of a cyclic scene: one test per stress ratio, in order, on the scene's packing.

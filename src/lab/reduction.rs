@@ -30,6 +30,20 @@ impl BeamDims {
     pub fn flexural_modulus(&self, load: f64, deflection: f64) -> f64 {
         23.0 * load * self.span.powi(3) / (108.0 * deflection * self.width * self.depth.powi(3))
     }
+
+    /// Load per mid-span deflection (N/m) of a beam of flexural modulus `e` (Pa): eq. 16
+    /// solved for P/δ.
+    pub fn stiffness_of_modulus(&self, e: f64) -> f64 {
+        e * 108.0 * self.width * self.depth.powi(3) / (23.0 * self.span.powi(3))
+    }
+
+    /// The same from Euler–Bernoulli third-point bending, P/δ = 1296 E I / (23 L³) with
+    /// I = W H³ / 12 and E = `fraction` × `e0` (the servo's first guess before any cycle
+    /// measured it).
+    pub fn beam_theory_stiffness(&self, fraction: f64, e0: f64) -> f64 {
+        let i = self.width * self.depth.powi(3) / 12.0;
+        1296.0 * fraction * e0 * i / (23.0 * self.span.powi(3))
+    }
 }
 
 /// Least-squares slope (through the origin) of `load` against `deflection` for the points
