@@ -40,7 +40,10 @@ fn run_ok(out: &Path, samples: usize, threads: usize, extra: &[&str]) {
 fn summary(out: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v.as_object_mut().unwrap().remove("wall_s");
+    // Timings differ from run to run; everything else must not.
+    let o = v.as_object_mut().unwrap();
+    o.remove("wall_s");
+    assert!(o.remove("member_wall_s").unwrap().as_f64().unwrap() > 0.0);
     v
 }
 

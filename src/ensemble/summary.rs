@@ -52,7 +52,10 @@ pub struct EnsembleSummary {
     pub e739: Option<E739Fit>,
     /// 10/50/90 % survival curves from the E739 line and its scatter, within the tested range.
     pub survival: Vec<SurvivalPoint>,
-    /// Wall time of the whole ensemble command (s).
+    /// DEM compute time of the members (s): each member's wall time as recorded when it ran,
+    /// summed (a resumed ensemble keeps the original cost here).
+    pub member_wall_s: f64,
+    /// Wall time of this invocation (s).
     pub wall_s: f64,
 }
 
@@ -132,6 +135,7 @@ pub fn summarise(
         groups,
         e739,
         survival,
+        member_wall_s: members.iter().map(|m| m.wall_s).sum(),
         wall_s: 0.0,
     }
 }
