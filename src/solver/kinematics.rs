@@ -58,6 +58,39 @@ pub unsafe fn pair_kinematics(p: &Particles, i: usize, j: usize, dt: f64) -> Pai
     }
 }
 
+/// Pair kinematics from the positions in `p` and prescribed increments of the two discs'
+/// displacements and rotations since the last committed state, `[dx, dy, dθ]` (m, m, rad):
+/// the quasi-static solver's counterpart of [`pair_kinematics`], whose velocities × Δt are
+/// such increments. `p` holds the trial positions; the shear increment is
+/// `du_s = (Δu_j − Δu_i)·t − (Δθ_i l_i + Δθ_j l_j)`.
+#[inline]
+pub fn pair_kinematics_increment(
+    p: &Particles,
+    i: usize,
+    j: usize,
+    di: [f64; 3],
+    dj: [f64; 3],
+) -> PairKinematics {
+    let dx = p.x[j] - p.x[i];
+    let dy = p.y[j] - p.y[i];
+    let length = (dx * dx + dy * dy).sqrt();
+    let inv = 1.0 / length;
+    let (nx, ny) = (dx * inv, dy * inv);
+    let half_gap = 0.5 * (length - p.radius[i] - p.radius[j]);
+    let li = p.radius[i] + half_gap;
+    let lj = p.radius[j] + half_gap;
+    let dut = -(dj[0] - di[0]) * ny + (dj[1] - di[1]) * nx;
+    PairKinematics {
+        length,
+        nx,
+        ny,
+        li,
+        lj,
+        du_s: dut - (di[2] * li + dj[2] * lj),
+        dtheta: dj[2] - di[2],
+    }
+}
+
 /// Force on disc i and moments on both discs for stresses σ, τ over area A (§3.6):
 /// `F_i = A (σ n + τ t)`, `M_i = l_i A τ`, `M_j = l_j A τ`.
 #[inline(always)]

@@ -18,8 +18,10 @@ pub mod kinematics;
 pub mod law;
 pub mod material;
 pub mod particles;
+pub mod quasi_static;
 pub mod rollers;
 pub mod slabs;
+pub mod sparse;
 mod step;
 pub mod timestep;
 
@@ -38,6 +40,9 @@ pub use fatigue::{CycleRate, DamagePlasticFatigue, FatigueParams, FatigueState};
 pub use law::{BondLaw, DamagePlastic};
 pub use material::CohesiveParams;
 pub use particles::Particles;
+pub use quasi_static::{
+    Control, Equilibrium, NoEquilibrium, QuasiStatic, StaticSettings, StaticStats,
+};
 pub use rollers::Roller;
 
 use cohesive::BondState;
@@ -226,6 +231,15 @@ impl<L: BondLaw> Solver<L> {
             .iter()
             .map(|r| r.spring_energy(&self.particles))
             .sum()
+    }
+
+    /// Rebuilds the contact list (and the slabs) if some disc moved far enough since the last
+    /// rebuild; the quasi-static driver calls it after every committed state.
+    pub fn refresh_contacts(&mut self) {
+        if self.contacts.needs_rebuild(&self.particles) {
+            self.contacts.rebuild(&self.particles, &self.bond_pairs);
+            self.slabs = Slabs::build(self.particles.len(), &self.bond_pairs, &self.contacts.pairs);
+        }
     }
 
     /// Number of bonds that are no longer intact.

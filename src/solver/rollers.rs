@@ -53,6 +53,11 @@ impl Roller {
             .collect();
     }
 
+    /// The discs over the strip (see [`Roller::select`]).
+    pub fn candidates(&self) -> &[u32] {
+        &self.candidates
+    }
+
     /// The strip surface y (m).
     pub fn surface(&self) -> f64 {
         self.y + self.side * self.radius

@@ -304,11 +304,33 @@ unsafe fn contact_force<L: BondLaw, const TRACK: bool>(
     diss: &mut Dissipation,
 ) -> PairForce {
     let p = c.p;
-    let prm = c.law.params();
     // SAFETY: the caller's contract.
     let kin = unsafe { pair_kinematics(p, i, j, c.dt) };
+    contact_force_of::<TRACK>(
+        c.law.params(),
+        c.numerics,
+        [p.radius[i], p.radius[j]],
+        &kin,
+        shear,
+        slip,
+        diss,
+    )
+}
+
+/// Force of a frictional contact between unbonded discs of radii `radii` moving by `kin`,
+/// updating its shear history: the law both drivers share.
+#[inline(always)]
+pub(super) fn contact_force_of<const TRACK: bool>(
+    prm: &super::material::CohesiveParams,
+    numerics: super::Numerics,
+    radii: [f64; 2],
+    kin: &PairKinematics,
+    shear: &mut f64,
+    slip: &mut f64,
+    diss: &mut Dissipation,
+) -> PairForce {
     *shear += kin.du_s;
-    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let [ri, rj] = radii;
     let e_n = kin.length - ri - rj;
     if e_n >= 0.0 {
         *slip = *shear;
@@ -324,15 +346,17 @@ unsafe fn contact_force<L: BondLaw, const TRACK: bool>(
         *shear,
         slip,
     );
-    let area = bond_area(ri, rj, c.numerics);
+    let area = bond_area(ri, rj, numerics);
     if TRACK {
         diss.friction += area * t * (*slip - slip_before);
     }
-    pair_force(&kin, area, sg, t)
+    pair_force(kin, area, sg, t)
 }
 
+/// Force of a bond moving by `k`, updating its state through the law: the path both drivers
+/// (explicit steps and quasi-static increments) share.
 #[inline(always)]
-fn bond_force<L: BondLaw, const TRACK: bool>(
+pub(super) fn bond_force<L: BondLaw, const TRACK: bool>(
     law: &L,
     b: &mut Bond,
     extra: &mut L::Extra,

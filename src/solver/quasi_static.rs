@@ -1,0 +1,1001 @@
+//! The quasi-static implicit driver: each load state solved as static equilibrium of the
+//! same discs, bonds, contacts and rollers the explicit step moves.
+//!
+//! Unknowns are the increments of the discs' displacements and rotations since the last
+//! committed state (three per disc) and, under load control, the common travel of the driven
+//! rollers. The residual is the sum of bond, contact and roller forces on every disc, computed
+//! by the same law functions as the explicit step ([`super::step`]): a trial evaluation copies
+//! each bond's committed state and applies the whole increment in one law update (a backward
+//! Euler return mapping), and a converged increment commits those copies. One law, two
+//! drivers: the closed-form tests of the law cover both.
+//!
+//! Iteration is a modified Newton–Raphson with line search. The tangent is the secant
+//! stiffness of the damaged-elastic state, `A (1 − D) kn` in opening (`A kn` in closure),
+//! `A (1 − D) ks` in shear and `(1 − D) k_b` in bending, frictional contacts stiff in closure
+//! only (an active set re-read at every refactorisation), roller contacts stiff while in
+//! contact; it is symmetric positive definite after a tiny regularisation of the diagonal,
+//! and is factorised by a sparse Cholesky ([`super::sparse`]). The factor is kept across
+//! iterations, increments and cycles and renewed only when an iteration contracts the
+//! residual by less than [`StaticSettings::refactor_contraction`]: in an elastic or slowly
+//! damaging beam one factorisation serves many load cycles.
+//!
+//! The beam's one rigid mode the rollers leave free (horizontal translation; the rollers push
+//! vertically only) is removed by a horizontal spring of the roller stiffness on one disc,
+//! which carries no force in equilibrium because nothing else pushes horizontally.
+
+use super::bonds::Bond;
+use super::energy::Dissipation;
+use super::kinematics::{PairKinematics, pair_kinematics_increment};
+use super::law::BondLaw;
+use super::particles::Particles;
+use super::sparse::{Factor, FactorError, Pattern};
+use super::step::{bond_force, contact_force_of};
+use super::{Solver, bond_area};
+
+/// Settings of the quasi-static driver.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StaticSettings {
+    /// Equilibrium when the residual norm falls to this fraction of the load scale (the sum
+    /// of the rollers' reactions, or the target load).
+    pub tolerance: f64,
+    /// Iterations allowed for one increment before it counts as not converged.
+    pub max_iterations: u32,
+    /// The factor is renewed after an iteration whose residual ratio new/old exceeds this.
+    pub refactor_contraction: f64,
+    /// Halvings of a load or displacement increment that did not converge, before the
+    /// driver reports that no equilibrium was found.
+    pub max_cutbacks: u32,
+}
+
+impl Default for StaticSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-8,
+            max_iterations: 60,
+            refactor_contraction: 0.2,
+            max_cutbacks: 6,
+        }
+    }
+}
+
+/// What a load state prescribes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Control {
+    /// The driven rollers move together by this vertical displacement from their committed
+    /// position (m, up positive; a loading roller pressing down moves by a negative value).
+    Displacement(f64),
+    /// The driven rollers carry this total reaction (N, positive when the beam pushes them
+    /// up), moving together by whatever travel that takes.
+    Load(f64),
+}
+
+/// Why an increment found no equilibrium.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoEquilibrium {
+    /// The iterations did not reach the tolerance, even after the cut-backs: under load
+    /// control past the peak, the beam has collapsed.
+    NotConverged,
+    /// The tangent could not be factorised (a mechanism or a non-finite state).
+    Singular,
+}
+
+/// A solved (committed) state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Equilibrium {
+    /// Iterations taken, over all sub-increments.
+    pub iterations: u32,
+    /// Sub-increments the load or displacement step was cut into (1 = none).
+    pub increments: u32,
+    /// Final residual norm relative to the load scale.
+    pub residual: f64,
+}
+
+/// Work counters of the driver.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StaticStats {
+    /// Committed increments.
+    pub increments: u64,
+    /// Residual evaluations that were Newton iterations.
+    pub iterations: u64,
+    /// Residual evaluations in total (iterations and line-search trials).
+    pub residual_evaluations: u64,
+    /// Numeric factorisations.
+    pub factorisations: u64,
+    /// Symbolic analyses (a new pair list or a change of control kind).
+    pub analyses: u64,
+    /// Increments cut back after a failed attempt.
+    pub cutbacks: u64,
+    /// Entries of the last Cholesky factor.
+    pub factor_entries: u64,
+}
+
+/// The quasi-static driver of one solver: its driven rollers, settings, kept factorisation
+/// and scratch state.
+#[derive(Debug)]
+pub struct QuasiStatic<L: BondLaw> {
+    driven: Vec<usize>,
+    settings: StaticSettings,
+    /// Work counters.
+    pub stats: StaticStats,
+    /// The disc whose horizontal spring removes the rigid mode (none once discs are gripped).
+    pin: Option<usize>,
+    pin_stiffness: f64,
+    /// Gripped discs and the increment of their [x, y, θ] displacement each displacement
+    /// step prescribes.
+    grips: Vec<(usize, [f64; 3])>,
+    /// The reactions of the grips in the last committed state, [fx, fy, moment] (N, N, N m).
+    grip_reactions: Vec<[f64; 3]>,
+    /// Relative residual norms of the last increment, one per evaluation that was accepted
+    /// (the start, then each iteration).
+    history: Vec<f64>,
+    /// Pattern, factor and whether it has a travel unknown, with the contact-rebuild count it
+    /// was built at.
+    system: Option<System>,
+    /// The factor no longer matches the state well enough: renew before the next solve.
+    stale: bool,
+    trial: Particles,
+    bonds: Vec<Bond>,
+    extras: Vec<L::Extra>,
+    shear: Vec<f64>,
+    slip: Vec<f64>,
+    residual: Vec<f64>,
+    du: Vec<f64>,
+    delta: Vec<f64>,
+    reactions: Vec<f64>,
+    r_mean: f64,
+    regularisation: f64,
+}
+
+#[derive(Debug)]
+struct System {
+    pattern: Pattern,
+    factor: Factor,
+    values: Vec<f64>,
+    travel: bool,
+    rebuilds: u64,
+}
+
+impl<L: BondLaw> QuasiStatic<L> {
+    /// A driver for `s`, whose rollers `driven` (indices into `s.rollers`) the controls move.
+    ///
+    /// # Panics
+    /// If a driven index is not a roller of `s`.
+    pub fn new(s: &Solver<L>, driven: &[usize], settings: StaticSettings) -> Self {
+        assert!(driven.iter().all(|&k| k < s.rollers.len()));
+        let p = &s.particles;
+        let n = p.len();
+        let (cx, cy) = if n == 0 {
+            (0.0, 0.0)
+        } else {
+            (
+                p.x.iter().sum::<f64>() / n as f64,
+                p.y.iter().sum::<f64>() / n as f64,
+            )
+        };
+        let pin = (0..n)
+            .min_by(|&a, &b| {
+                let d = |k: usize| (p.x[k] - cx).powi(2) + (p.y[k] - cy).powi(2);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap_or(0);
+        let pin_stiffness = s.rollers.first().map_or_else(
+            || s.law.params().contact_modulus * s.numerics.thickness * s.numerics.bond_width_ratio,
+            |r| r.stiffness,
+        );
+        let r_mean = if n == 0 {
+            1.0
+        } else {
+            p.radius.iter().sum::<f64>() / n as f64
+        };
+        let ak = if s.bonds.is_empty() {
+            pin_stiffness
+        } else {
+            s.bonds.iter().map(|b| b.area * b.kn).sum::<f64>() / s.bonds.len() as f64
+        };
+        Self {
+            driven: driven.to_vec(),
+            settings,
+            stats: StaticStats::default(),
+            pin: (n > 0).then_some(pin),
+            pin_stiffness,
+            grips: Vec::new(),
+            grip_reactions: Vec::new(),
+            history: Vec::new(),
+            system: None,
+            stale: true,
+            trial: p.clone(),
+            bonds: s.bonds.clone(),
+            extras: s.extras.clone(),
+            shear: Vec::new(),
+            slip: Vec::new(),
+            residual: vec![0.0; 3 * n + 1],
+            du: vec![0.0; 3 * n + 1],
+            delta: vec![0.0; 3 * n + 1],
+            reactions: vec![0.0; s.rollers.len()],
+            r_mean,
+            regularisation: 1e-9 * ak,
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &StaticSettings {
+        &self.settings
+    }
+
+    /// Grips discs: each listed disc's displacement and rotation are prescribed, by the given
+    /// increment `[dx, dy, dθ]` (m, m, rad) in every [`Control::Displacement`] step and by
+    /// zero under load control. Replaces earlier grips; with any grip the horizontal pin
+    /// spring is dropped (the grips hold the assembly).
+    ///
+    /// # Panics
+    /// If a disc index is out of range.
+    pub fn set_grips(&mut self, grips: &[(u32, [f64; 3])]) {
+        assert!(grips.iter().all(|&(k, _)| (k as usize) < self.trial.len()));
+        self.grips = grips.iter().map(|&(k, d)| (k as usize, d)).collect();
+        self.grip_reactions = vec![[0.0; 3]; grips.len()];
+        if !grips.is_empty() {
+            self.pin = None;
+        }
+        self.stale = true;
+    }
+
+    /// Relative residual norms of the last increment tried: the starting residual, then the
+    /// residual after each iteration.
+    pub fn residual_history(&self) -> &[f64] {
+        &self.history
+    }
+
+    /// Forces and moments the grips exert on their discs in the last committed state, in the
+    /// order of [`QuasiStatic::set_grips`].
+    pub fn grip_reactions(&self) -> &[[f64; 3]] {
+        &self.grip_reactions
+    }
+
+    /// Solves the load state `control` from the committed state of `s` and commits it; an
+    /// increment that does not converge is halved (up to `max_cutbacks` times), each half
+    /// solved and committed in turn. On failure the solver keeps the last committed state.
+    pub fn solve(
+        &mut self,
+        s: &mut Solver<L>,
+        control: Control,
+    ) -> Result<Equilibrium, NoEquilibrium> {
+        s.refresh_contacts();
+        let start = match control {
+            Control::Displacement(_) => Control::Displacement(0.0),
+            Control::Load(_) => Control::Load(self.driven_load(s)),
+        };
+        let mut done = Equilibrium {
+            iterations: 0,
+            increments: 0,
+            residual: 0.0,
+        };
+        // Fractions of the step from `start` to `control`: solved so far, and the next try.
+        let (mut reached, mut size, mut cuts) = (0.0f64, 1.0f64, 0u32);
+        while reached < 1.0 {
+            let to = (reached + size).min(1.0);
+            let (target, grip_share) = match (start, control) {
+                (Control::Load(p0), Control::Load(p1)) => (Control::Load(p0 + to * (p1 - p0)), 0.0),
+                (_, Control::Displacement(d)) => {
+                    (Control::Displacement((to - reached) * d), to - reached)
+                }
+                (_, Control::Load(p)) => (Control::Load(p), 0.0),
+            };
+            match self.increment(s, target, grip_share) {
+                Ok((iterations, residual)) => {
+                    done.iterations += iterations;
+                    done.increments += 1;
+                    done.residual = residual;
+                    reached = to;
+                    size = (2.0 * size).min(1.0);
+                }
+                Err(NoEquilibrium::NotConverged) if cuts < self.settings.max_cutbacks => {
+                    cuts += 1;
+                    size *= 0.5;
+                    self.stats.cutbacks += 1;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(done)
+    }
+
+    /// Sum of the driven rollers' committed reactions (N).
+    pub fn driven_load(&self, s: &Solver<L>) -> f64 {
+        self.driven.iter().map(|&k| s.rollers[k].reaction_y).sum()
+    }
+
+    /// One increment without cut-backs: iterations, then the commit.
+    /// `grip_share` is the fraction of the grips' increments this increment prescribes.
+    fn increment(
+        &mut self,
+        s: &mut Solver<L>,
+        control: Control,
+        grip_share: f64,
+    ) -> Result<(u32, f64), NoEquilibrium> {
+        let travel = matches!(control, Control::Load(_));
+        self.ensure_system(s, travel)?;
+        let n = s.particles.len();
+        let dofs = 3 * n + usize::from(travel);
+        self.du[..].fill(0.0);
+        for &(k, d) in &self.grips {
+            for (q, dq) in d.iter().enumerate() {
+                self.du[3 * k + q] = grip_share * dq;
+            }
+        }
+        let prescribed = match control {
+            Control::Displacement(d) => d,
+            Control::Load(_) => 0.0,
+        };
+        let target_load = match control {
+            Control::Load(p) => p,
+            Control::Displacement(_) => 0.0,
+        };
+        let mut norm = self.evaluate(s, prescribed, travel, target_load);
+        self.history.clear();
+        self.history.push(norm);
+        let tol = self.settings.tolerance;
+        let mut iterations = 0u32;
+        // A NaN residual is not converged: it iterates (and fails), never commits.
+        while norm.is_nan() || norm > tol {
+            if iterations >= self.settings.max_iterations || !norm.is_finite() {
+                return Err(NoEquilibrium::NotConverged);
+            }
+            iterations += 1;
+            self.stats.iterations += 1;
+            if self.stale {
+                self.refactor(s, travel)?;
+            }
+            self.delta[..dofs].copy_from_slice(&self.residual[..dofs]);
+            let sys = self.system.as_mut().ok_or(NoEquilibrium::Singular)?;
+            sys.factor.solve(&mut self.delta[..dofs]);
+            // Backtracking line search on the residual norm.
+            let mut alpha = 1.0;
+            let mut accepted = None;
+            for _ in 0..6 {
+                for k in 0..dofs {
+                    self.du[k] += alpha * self.delta[k];
+                }
+                let trial = self.evaluate(s, prescribed, travel, target_load);
+                if trial < norm {
+                    accepted = Some(trial);
+                    break;
+                }
+                for k in 0..dofs {
+                    self.du[k] -= alpha * self.delta[k];
+                }
+                alpha *= 0.5;
+            }
+            match accepted {
+                Some(new) => {
+                    if new > self.settings.refactor_contraction * norm {
+                        self.stale = true;
+                    }
+                    norm = new;
+                    self.history.push(norm);
+                }
+                None if self.stale => return Err(NoEquilibrium::NotConverged),
+                None => {
+                    // A lagged factor that no longer descends: renew it and retry from the
+                    // last accepted point (re-evaluated, so the trial state is that point's).
+                    self.stale = true;
+                    norm = self.evaluate(s, prescribed, travel, target_load);
+                }
+            }
+        }
+        self.commit(s, prescribed, travel);
+        Ok((iterations, norm))
+    }
+
+    /// Builds the pattern and its symbolic analysis when the pair list or the control kind
+    /// changed.
+    fn ensure_system(&mut self, s: &Solver<L>, travel: bool) -> Result<(), NoEquilibrium> {
+        let fresh = match &self.system {
+            Some(sys) => sys.travel != travel || sys.rebuilds != s.contacts.rebuilds,
+            None => true,
+        };
+        if !fresh {
+            return Ok(());
+        }
+        let mut pairs: Vec<(u32, u32)> = s.bonds.iter().map(|b| (b.i, b.j)).collect();
+        pairs.extend_from_slice(&s.contacts.pairs);
+        let travel_discs: Vec<u32> = self
+            .driven
+            .iter()
+            .flat_map(|&k| s.rollers[k].candidates().iter().copied())
+            .collect();
+        let pattern = Pattern::new(s.particles.len(), &pairs, travel, &travel_discs);
+        let factor = Factor::analyse(&pattern).map_err(|_| NoEquilibrium::Singular)?;
+        self.stats.analyses += 1;
+        self.stats.factor_entries = factor.factor_entries as u64;
+        let values = vec![0.0; pattern.nnz()];
+        self.system = Some(System {
+            pattern,
+            factor,
+            values,
+            travel,
+            rebuilds: s.contacts.rebuilds,
+        });
+        self.stale = true;
+        Ok(())
+    }
+
+    /// Trial positions for the current increment `du`, with the driven rollers displaced by
+    /// `prescribed` (displacement control) or by the travel unknown (load control); returns
+    /// the residual norm relative to the load scale and leaves the residual (forces on the
+    /// unknowns) in `self.residual` and the trial pair states in the scratch copies.
+    fn evaluate(&mut self, s: &Solver<L>, prescribed: f64, travel: bool, target: f64) -> f64 {
+        self.stats.residual_evaluations += 1;
+        let p = &s.particles;
+        let n = p.len();
+        for k in 0..n {
+            self.trial.x[k] = p.x[k] + self.du[3 * k];
+            self.trial.y[k] = p.y[k] + self.du[3 * k + 1];
+        }
+        let r = &mut self.residual;
+        r.fill(0.0);
+        let step = s.step_count.min(u32::MAX as u64 - 1) as u32;
+        let mut diss = Dissipation::default();
+        self.bonds.copy_from_slice(&s.bonds);
+        self.extras.copy_from_slice(&s.extras);
+        let du = &self.du;
+        let inc = |k: usize| [du[3 * k], du[3 * k + 1], du[3 * k + 2]];
+        for (b, e) in self.bonds.iter_mut().zip(self.extras.iter_mut()) {
+            let (i, j) = (b.i as usize, b.j as usize);
+            let kin = pair_kinematics_increment(&self.trial, i, j, inc(i), inc(j));
+            let f = bond_force::<L, false>(
+                &s.law,
+                b,
+                e,
+                &kin,
+                step,
+                s.numerics.bond_bending,
+                &mut diss,
+            );
+            scatter(r, i, j, &f);
+        }
+        let c = &s.contacts;
+        self.shear.clear();
+        self.shear.extend_from_slice(&c.shear);
+        self.slip.clear();
+        self.slip.extend_from_slice(&c.slip);
+        let prm = s.law.params();
+        for (k, &(i, j)) in c.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let kin = pair_kinematics_increment(&self.trial, i, j, inc(i), inc(j));
+            let f = contact_force_of::<false>(
+                prm,
+                s.numerics,
+                [p.radius[i], p.radius[j]],
+                &kin,
+                &mut self.shear[k],
+                &mut self.slip[k],
+                &mut diss,
+            );
+            scatter(r, i, j, &f);
+        }
+        let lift = if travel { du[3 * n] } else { prescribed };
+        let mut scale = 0.0;
+        for (q, roller) in s.rollers.iter().enumerate() {
+            let shift = if self.driven.contains(&q) { lift } else { 0.0 };
+            let surface = roller.surface() + shift;
+            let mut reaction = 0.0;
+            for &k in roller.candidates() {
+                let k = k as usize;
+                let overlap = roller.side * (surface - self.trial.y[k]) + p.radius[k];
+                if overlap > 0.0 {
+                    let f = roller.side * roller.stiffness * overlap;
+                    r[3 * k + 1] += f;
+                    reaction -= f;
+                }
+            }
+            self.reactions[q] = reaction;
+            scale += reaction.abs();
+        }
+        if let Some(pin) = self.pin {
+            r[3 * pin] -= self.pin_stiffness * du[3 * pin];
+        }
+        for (g, &(k, _)) in self.grips.iter().enumerate() {
+            for q in 0..3 {
+                self.grip_reactions[g][q] = -r[3 * k + q];
+                r[3 * k + q] = 0.0;
+            }
+            scale += self.grip_reactions[g][0].abs() + self.grip_reactions[g][1].abs();
+        }
+        if travel {
+            let load: f64 = self.driven.iter().map(|&q| self.reactions[q]).sum();
+            r[3 * n] = load - target;
+            scale = scale.max(2.0 * target.abs());
+        }
+        let floor = 1e-12 * self.pin_stiffness * self.r_mean;
+        let inv_r = 1.0 / self.r_mean;
+        let mut sq = 0.0;
+        for k in 0..n {
+            sq += r[3 * k] * r[3 * k] + r[3 * k + 1] * r[3 * k + 1];
+            sq += (r[3 * k + 2] * inv_r).powi(2);
+        }
+        if travel {
+            sq += r[3 * n] * r[3 * n];
+        }
+        sq.sqrt() / scale.max(floor)
+    }
+
+    /// Assembles the secant tangent at the current trial state and factorises it.
+    fn refactor(&mut self, s: &Solver<L>, travel: bool) -> Result<(), NoEquilibrium> {
+        let sys = self.system.as_mut().ok_or(NoEquilibrium::Singular)?;
+        let values = &mut sys.values;
+        values.fill(0.0);
+        let prm = s.law.params();
+        let ks_ratio = prm.shear_to_normal;
+        let du = &self.du;
+        for (q, b) in self.bonds.iter().enumerate() {
+            let (i, j) = (b.i as usize, b.j as usize);
+            let kin = pair_kinematics_increment(&self.trial, i, j, [0.0; 3], [0.0; 3]);
+            let e_n = kin.length - b.rest_length - b.state.plastic_normal;
+            let committed = &s.bonds[q];
+            let (stiff, kb) = if b.is_intact() && b.state != committed.state {
+                // Yielding in this increment: the algorithmic tangent of the return mapping.
+                let d = yield_tangent(&s.law, committed, &s.extras[q], kin.length, b.shear);
+                (d, (1.0 - b.state.damage) * b.bending)
+            } else if b.is_intact() {
+                let d = 1.0 - b.state.damage;
+                let kn = if e_n > 0.0 { d * b.kn } else { b.kn };
+                ([kn, 0.0, d * b.kn * ks_ratio], d * b.bending)
+            } else if e_n < 0.0 {
+                ([b.kn, 0.0, b.kn * ks_ratio], 0.0)
+            } else {
+                ([0.0; 3], 0.0)
+            };
+            let geometric = b.area * stiff[0] * e_n / kin.length;
+            let a = b.area;
+            let ke = element(
+                &kin,
+                [a * stiff[0], a * stiff[1], a * stiff[2]],
+                kb,
+                geometric,
+            );
+            sys.pattern.add_pair(values, q, i, j, &ke);
+        }
+        let nb = self.bonds.len();
+        let p = &s.particles;
+        for (q, &(i, j)) in s.contacts.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let kin = pair_kinematics_increment(&self.trial, i, j, [0.0; 3], [0.0; 3]);
+            let e_n = kin.length - p.radius[i] - p.radius[j];
+            if e_n < 0.0 {
+                let kn = prm.normal_stiffness(p.radius[i], p.radius[j]);
+                let a = bond_area(p.radius[i], p.radius[j], s.numerics);
+                let ke = element(
+                    &kin,
+                    [a * kn, 0.0, a * kn * ks_ratio],
+                    0.0,
+                    a * kn * e_n / kin.length,
+                );
+                sys.pattern.add_pair(values, nb + q, i, j, &ke);
+            }
+        }
+        let n = p.len();
+        let lift = if travel { du[3 * n] } else { 0.0 };
+        for (q, roller) in s.rollers.iter().enumerate() {
+            let driven = self.driven.contains(&q);
+            let surface = roller.surface() + if driven { lift } else { 0.0 };
+            for &k in roller.candidates() {
+                let ku = k as usize;
+                let overlap = roller.side * (surface - self.trial.y[ku]) + p.radius[ku];
+                // Near contact counts as contact, so a disc about to touch is not left free.
+                if overlap > -1e-6 * p.radius[ku] {
+                    if driven && travel {
+                        sys.pattern.add_travel_spring(values, k, roller.stiffness);
+                    } else {
+                        sys.pattern
+                            .add_diagonal(values, 3 * ku + 1, roller.stiffness);
+                    }
+                }
+            }
+        }
+        if let Some(pin) = self.pin {
+            sys.pattern
+                .add_diagonal(values, 3 * pin, self.pin_stiffness);
+        }
+        let eps = self.regularisation;
+        let eps_rot = eps * self.r_mean * self.r_mean;
+        for k in 0..n {
+            sys.pattern.add_diagonal(values, 3 * k, eps);
+            sys.pattern.add_diagonal(values, 3 * k + 1, eps);
+            sys.pattern.add_diagonal(values, 3 * k + 2, eps_rot);
+        }
+        if travel {
+            sys.pattern.add_diagonal(values, 3 * n, eps);
+        }
+        for &(k, _) in &self.grips {
+            for q in 0..3 {
+                sys.pattern.constrain(values, 3 * k + q, self.pin_stiffness);
+            }
+        }
+        match sys.factor.factorise(&sys.pattern, values) {
+            Ok(()) => {
+                self.stats.factorisations += 1;
+                self.stale = false;
+                Ok(())
+            }
+            Err(FactorError::NotPositiveDefinite | FactorError::Analysis(_)) => {
+                Err(NoEquilibrium::Singular)
+            }
+        }
+    }
+
+    /// Commits the last evaluated trial state into the solver.
+    fn commit(&mut self, s: &mut Solver<L>, prescribed: f64, travel: bool) {
+        let n = s.particles.len();
+        let p = &mut s.particles;
+        for k in 0..n {
+            p.x[k] += self.du[3 * k];
+            p.y[k] += self.du[3 * k + 1];
+            p.theta[k] += self.du[3 * k + 2];
+        }
+        p.vx.fill(0.0);
+        p.vy.fill(0.0);
+        p.omega.fill(0.0);
+        s.bonds.copy_from_slice(&self.bonds);
+        s.extras.copy_from_slice(&self.extras);
+        s.contacts.shear.copy_from_slice(&self.shear);
+        s.contacts.slip.copy_from_slice(&self.slip);
+        let lift = if travel { self.du[3 * n] } else { prescribed };
+        for (q, roller) in s.rollers.iter_mut().enumerate() {
+            if self.driven.contains(&q) {
+                roller.y += lift;
+            }
+            roller.reaction_y = self.reactions[q];
+            roller.vy = 0.0;
+        }
+        s.step_count += 1;
+        self.stats.increments += 1;
+        s.refresh_contacts();
+    }
+}
+
+/// Adds a pair force (on disc i; the opposite on disc j; both moments) to the residual.
+#[inline]
+fn scatter(r: &mut [f64], i: usize, j: usize, f: &super::bonds::PairForce) {
+    r[3 * i] += f.fx;
+    r[3 * i + 1] += f.fy;
+    r[3 * i + 2] += f.m[0];
+    r[3 * j] -= f.fx;
+    r[3 * j + 1] -= f.fy;
+    r[3 * j + 2] += f.m[1];
+}
+
+/// The 6 × 6 stiffness of a pair with the stiffness `[k_nn, k_ns, k_ss]` (N/m) of its
+/// normal and shear springs, bending `kb` (N m/rad) and geometric term `g`:
+/// `k_nn b_nᵀ b_n + k_ns (b_nᵀ b_s + b_sᵀ b_n) + k_ss b_sᵀ b_s + kb b_rᵀ b_r + g b_gᵀ b_g`,
+/// where b maps the pair's unknowns (x, y, θ of i, then of j) to the normal opening, the
+/// shear displacement and the relative rotation (the derivatives of the explicit step's
+/// kinematics), and the last term is the geometric stiffness of the normal force F_n
+/// (`g = F_n / L`, tension positive): the normal force turning with the pair's axis. The
+/// shear force's geometric term (unsymmetric) is left out.
+fn element(k: &PairKinematics, stiff: [f64; 3], kb: f64, g: f64) -> [[f64; 6]; 6] {
+    let (nx, ny) = (k.nx, k.ny);
+    let bn = [-nx, -ny, 0.0, nx, ny, 0.0];
+    let bs = [ny, -nx, -k.li, -ny, nx, -k.lj];
+    let br = [0.0, 0.0, -1.0, 0.0, 0.0, 1.0];
+    let bg = [ny, -nx, 0.0, -ny, nx, 0.0];
+    let [knn, kns, kss] = stiff;
+    let mut ke = [[0.0; 6]; 6];
+    for a in 0..6 {
+        for b in 0..6 {
+            ke[a][b] = knn * bn[a] * bn[b]
+                + kns * (bn[a] * bs[b] + bs[a] * bn[b])
+                + kss * bs[a] * bs[b]
+                + kb * br[a] * br[b]
+                + g * bg[a] * bg[b];
+        }
+    }
+    ke
+}
+
+/// The algorithmic tangent `[∂σ/∂u_n, sym, ∂τ/∂u_s]` (Pa/m) of a bond yielding in the
+/// current increment, by central differences of the law's own update from the committed
+/// state at the trial displacements (the bond's length `length` and total shear `shear`).
+/// The off-diagonal terms (unequal under non-associated flow) are averaged, and the result
+/// is kept positive definite: a softening bond gets a small positive stiffness instead of its
+/// negative one, which a Cholesky factor cannot take; the line search and the lagged-factor
+/// rule absorb the difference.
+fn yield_tangent<L: BondLaw>(
+    law: &L,
+    committed: &Bond,
+    extra: &L::Extra,
+    length: f64,
+    shear: f64,
+) -> [f64; 3] {
+    let prm = law.params();
+    let kn = committed.kn;
+    let ks = kn * prm.shear_to_normal;
+    let u_n = length - committed.rest_length;
+    let h = 1e-6 * prm.tensile_strength / kn;
+    let stress = |dn: f64, ds: f64| {
+        let (mut st, mut ex) = (committed.state, *extra);
+        let s = law.update(kn, u_n + dn, shear + ds, &mut st, &mut ex);
+        (s.sigma, s.tau)
+    };
+    let (sp, tp) = stress(h, 0.0);
+    let (sm, tm) = stress(-h, 0.0);
+    let (sq, tq) = stress(0.0, h);
+    let (sr, tr) = stress(0.0, -h);
+    let inv = 0.5 / h;
+    let (dnn, dtn, dns, dss) = (
+        (sp - sm) * inv,
+        (tp - tm) * inv,
+        (sq - sr) * inv,
+        (tq - tr) * inv,
+    );
+    let floor = 1e-3;
+    let knn = dnn.max(floor * kn);
+    let kss = dss.max(floor * ks);
+    let cross = 0.5 * (dtn + dns);
+    let bound = 0.9 * (knn * kss).sqrt();
+    [knn, cross.clamp(-bound, bound), kss]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::{CohesiveParams, DamagePlastic, Numerics, Roller};
+
+    const R: f64 = 2.5e-3;
+
+    fn numerics() -> Numerics {
+        Numerics {
+            damping: 0.7,
+            dt: 1e-7,
+            thickness: 0.05,
+            bond_width_ratio: 1.0,
+            bond_bending: true,
+        }
+    }
+
+    fn law(strength_scale: f64) -> DamagePlastic {
+        let mut params = CohesiveParams::seed_paper();
+        params.tensile_strength *= strength_scale;
+        params.cohesion *= strength_scale;
+        params.a0 *= strength_scale;
+        DamagePlastic { params }
+    }
+
+    /// A `cols` × `rows` square lattice of touching discs of radius R, each bonded to its
+    /// right and upper neighbour: a small beam.
+    fn lattice(cols: usize, rows: usize, law: DamagePlastic) -> Solver<DamagePlastic> {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for r in 0..rows {
+            for c in 0..cols {
+                x.push(R + 2.0 * R * c as f64);
+                y.push(R + 2.0 * R * r as f64);
+            }
+        }
+        let radius = vec![R; x.len()];
+        let p = Particles::from_discs(&x, &y, &radius, 2400.0, 0.05);
+        let mut pairs = Vec::new();
+        for r in 0..rows {
+            for c in 0..cols {
+                let k = (r * cols + c) as u32;
+                if c + 1 < cols {
+                    pairs.push((k, k + 1));
+                }
+                if r + 1 < rows {
+                    pairs.push((k, k + cols as u32));
+                }
+            }
+        }
+        pairs.sort_unstable();
+        Solver::new(law, p, &pairs, numerics())
+    }
+
+    /// Supports under the second and second-to-last columns, loading rollers over the thirds.
+    fn install(s: &mut Solver<DamagePlastic>, cols: usize, rows: usize) {
+        let k = s.law.params.contact_modulus * 0.05;
+        let at = |c: usize| R + 2.0 * R * c as f64;
+        let top = 2.0 * R * rows as f64;
+        let mut rollers = vec![
+            Roller::new(at(1), -0.5 * R, 0.5 * R, k, true),
+            Roller::new(at(cols - 2), -0.5 * R, 0.5 * R, k, true),
+            Roller::new(at(cols / 3), top + 0.5 * R, 0.5 * R, k, false),
+            Roller::new(at(cols - 1 - cols / 3), top + 0.5 * R, 0.5 * R, k, false),
+        ];
+        for r in &mut rollers {
+            r.select(&s.particles);
+        }
+        s.rollers = rollers;
+    }
+
+    #[test]
+    fn single_bond_path_matches_the_explicit_driver() {
+        let l = law(1.0);
+        let uy = l.params.tensile_strength / l.params.normal_stiffness(R, R);
+        // Tension to 160 elastic openings (deep softening) with unloadings on the way, some
+        // shear and rotation throughout.
+        let mut path = Vec::new();
+        for k in 0..80 {
+            path.push([2.0 * uy, 0.2 * uy, 0.05 * uy / R]);
+            if k % 20 == 19 {
+                for _ in 0..6 {
+                    path.push([-0.4 * uy, 0.0, -0.01 * uy / R]);
+                }
+            }
+        }
+        let make = || {
+            let p = Particles::from_discs(&[0.0, 2.0 * R], &[0.0, 0.0], &[R, R], 2400.0, 0.05);
+            Solver::new(l, p, &[(0, 1)], numerics())
+        };
+        let mut qs = make();
+        let mut driver = QuasiStatic::new(&qs, &[], StaticSettings::default());
+        let mut ex = make();
+        ex.numerics.damping = 0.0;
+        for k in 0..2 {
+            ex.particles.inv_mass[k] = 0.0;
+            ex.particles.inv_inertia[k] = 0.0;
+        }
+        let dt = ex.numerics.dt;
+        let (mut x1, mut y1) = (2.0 * R, 0.0);
+        let mut plastic_seen = false;
+        for d in &path {
+            driver.set_grips(&[(0, [0.0; 3]), (1, *d)]);
+            let eq = driver.solve(&mut qs, Control::Displacement(0.0));
+            assert!(eq.is_ok(), "{eq:?}");
+            // Explicit: the step reads the pair at the moved positions with the increment as
+            // velocity × Δt (massless discs keep their velocity); undo its own position update.
+            x1 += d[0];
+            y1 += d[1];
+            let p = &mut ex.particles;
+            (p.x[1], p.y[1]) = (x1, y1);
+            (p.vx[1], p.vy[1], p.omega[1]) = (d[0] / dt, d[1] / dt, d[2] / dt);
+            ex.step();
+            let p = &mut ex.particles;
+            (p.x[1], p.y[1]) = (x1, y1);
+            let (a, b) = (&qs.bonds[0], &ex.bonds[0]);
+            let close = |u: f64, v: f64, scale: f64| (u - v).abs() <= 1e-9 * scale;
+            assert!(close(a.state.damage, b.state.damage, 1.0));
+            assert!(close(a.state.plastic_normal, b.state.plastic_normal, uy));
+            assert!(close(a.state.plastic_shear, b.state.plastic_shear, uy));
+            assert!(close(a.shear, b.shear, uy));
+            assert!(close(a.rotation, b.rotation, uy / R));
+            assert_eq!(a.status, b.status);
+            plastic_seen |= a.state.damage > 0.5;
+        }
+        assert!(plastic_seen, "the path must reach deep softening");
+    }
+
+    #[test]
+    fn tangent_is_the_derivative_of_the_residual_on_an_elastic_lattice() {
+        let (cols, rows) = (8, 3);
+        let mut s = lattice(cols, rows, law(1.0));
+        install(&mut s, cols, rows);
+        let mut driver = QuasiStatic::new(&s, &[2, 3], StaticSettings::default());
+        driver
+            .solve(&mut s, Control::Load(5.0))
+            .expect("elastic load");
+        let n = s.particles.len();
+        let dofs = 3 * n + 1;
+        driver.ensure_system(&s, true).expect("system");
+        driver.du.fill(0.0);
+        driver.evaluate(&s, 0.0, true, 5.0);
+        driver.refactor(&s, true).expect("factor");
+        let sys = driver.system.as_ref().expect("system");
+        let k = sys.pattern.dense(&sys.values);
+        let h = 1e-10;
+        let mut worst: f64 = 0.0;
+        for a in 0..dofs {
+            let scale = if a < 3 * n && a % 3 == 2 { h / R } else { h };
+            driver.du.fill(0.0);
+            driver.du[a] = scale;
+            driver.evaluate(&s, 0.0, true, 5.0);
+            let plus = driver.residual[..dofs].to_vec();
+            driver.du[a] = -scale;
+            driver.evaluate(&s, 0.0, true, 5.0);
+            for b in 0..dofs {
+                let fd = -(plus[b] - driver.residual[b]) / (2.0 * scale);
+                // Relative to the entry's scale sqrt(K_aa K_bb), so rotational and
+                // translational entries count alike.
+                let err = (fd - k[b][a]).abs() / (k[a][a] * k[b][b]).abs().sqrt();
+                if err > 1e-4 {
+                    println!("dof {b} by {a}: fd {fd:e}, tangent {:e}", k[b][a]);
+                }
+                worst = worst.max(err);
+            }
+        }
+        assert!(worst < 1e-4, "worst relative tangent error {worst:e}");
+    }
+
+    #[test]
+    fn modified_newton_converges_on_an_elastic_lattice_beam() {
+        let (cols, rows) = (30, 5);
+        let mut s = lattice(cols, rows, law(1.0));
+        install(&mut s, cols, rows);
+        let mut driver = QuasiStatic::new(&s, &[2, 3], StaticSettings::default());
+        // Seat, then load to a small fraction of the strength.
+        let eq = driver
+            .solve(&mut s, Control::Load(1.0))
+            .expect("elastic seating");
+        assert!(eq.iterations >= 1);
+        let eq = driver
+            .solve(&mut s, Control::Load(20.0))
+            .expect("elastic load");
+        let h = driver.residual_history().to_vec();
+        let ratios: Vec<f64> = h.windows(2).map(|w| w[1] / w[0]).collect();
+        println!("residual history {h:?}, ratios {ratios:?}");
+        // The secant tangent is exact for the linear springs; what it leaves out is second
+        // order in the increment (the pair axis turning under the increment, which the
+        // incremental shear measure sees), so convergence is linear with a small rate:
+        // measured 3e-3 per iteration here, far below the refactor threshold.
+        assert!(eq.iterations <= 4, "{eq:?}");
+        assert!(ratios.iter().all(|&q| q < 1e-2), "{ratios:?}");
+        assert!((driver.driven_load(&s) - 20.0).abs() <= 1e-6 * 20.0);
+        assert!(s.bonds.iter().all(|b| b.state.damage == 0.0));
+        // A second, equal load step reuses the factor: no new factorisation.
+        let before = driver.stats.factorisations;
+        driver
+            .solve(&mut s, Control::Load(10.0))
+            .expect("unloading");
+        driver
+            .solve(&mut s, Control::Load(20.0))
+            .expect("reloading");
+        assert_eq!(driver.stats.factorisations, before);
+    }
+
+    #[test]
+    fn quasi_static_matches_a_relaxed_explicit_run() {
+        let (cols, rows) = (24, 4);
+        let travel = -2e-6;
+        let mut qs = lattice(cols, rows, law(1.0));
+        install(&mut qs, cols, rows);
+        let mut ex = lattice(cols, rows, law(1.0));
+        install(&mut ex, cols, rows);
+        let mut driver = QuasiStatic::new(&qs, &[2, 3], StaticSettings::default());
+        driver
+            .solve(&mut qs, Control::Displacement(travel))
+            .expect("elastic displacement step");
+        let p_static = driver.driven_load(&qs);
+        // Explicit: the same travel over a slow ramp, then a long damped hold.
+        ex.numerics.dt = 0.3 * ex.critical_time_step();
+        let ramp = 20_000;
+        for k in 0..ramp + 60_000 {
+            let v = if k < ramp {
+                travel / (ramp as f64 * ex.numerics.dt)
+            } else {
+                0.0
+            };
+            ex.rollers[2].vy = v;
+            ex.rollers[3].vy = v;
+            ex.step();
+        }
+        let p_explicit = ex.rollers[2].reaction_y + ex.rollers[3].reaction_y;
+        let rel = (p_static - p_explicit).abs() / p_explicit.abs();
+        println!("load at the travel: static {p_static} N, explicit {p_explicit} N ({rel:e})");
+        assert!(p_static > 0.0);
+        assert!(rel < 1e-3, "static {p_static} explicit {p_explicit}");
+        let rel_y = (qs.particles.y[cols / 2] - ex.particles.y[cols / 2]).abs()
+            / (qs.particles.y[cols / 2] - qs.particles.y0[cols / 2]).abs();
+        assert!(rel_y < 1e-2, "{rel_y}");
+    }
+
+    #[test]
+    fn collapse_under_load_control_is_classified() {
+        let (cols, rows) = (20, 3);
+        let mut s = lattice(cols, rows, law(1.0));
+        install(&mut s, cols, rows);
+        let mut driver = QuasiStatic::new(&s, &[2, 3], StaticSettings::default());
+        driver.solve(&mut s, Control::Load(1.0)).expect("seating");
+        // Far past the lattice's strength: there is no equilibrium to find.
+        let out = driver.solve(&mut s, Control::Load(1e6));
+        // Either class is a collapse: the iterations stall, or the broken lattice becomes a
+        // mechanism whose tangent has no Cholesky factor.
+        println!("collapse classified as {out:?}");
+        assert!(
+            matches!(
+                out,
+                Err(NoEquilibrium::NotConverged | NoEquilibrium::Singular)
+            ),
+            "{out:?}"
+        );
+        assert!(s.particles.y.iter().all(|v| v.is_finite()));
+        assert!(driver.driven_load(&s) < 1e6);
+    }
+}
