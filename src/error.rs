@@ -49,6 +49,9 @@ pub enum SimFailure {
     /// The test was too fast for the beam: the rising branch has too few recorded points for
     /// a modulus (the load is an impact response, not a quasi-static one).
     NotQuasiStatic,
+    /// The quasi-static solver found no equilibrium where the test needs one (for example
+    /// at a cyclic test's trough load).
+    NoStaticEquilibrium,
 }
 
 impl fmt::Display for SimFailure {
@@ -59,6 +62,7 @@ impl fmt::Display for SimFailure {
             SimFailure::NoContactNetwork => "no_contact_network",
             SimFailure::PackingFailed => "packing_failed",
             SimFailure::NotQuasiStatic => "not_quasi_static",
+            SimFailure::NoStaticEquilibrium => "no_static_equilibrium",
         };
         f.write_str(s)
     }

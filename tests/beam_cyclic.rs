@@ -5,7 +5,7 @@ use std::path::Path;
 use cemdem::error::SimFailure;
 use cemdem::lab::CyclicEnd;
 use cemdem::lab::{CyclicRun, run_cyclic_scene};
-use cemdem::scene::{Scene, TestSection};
+use cemdem::scene::{Scene, SolverChoice, TestSection};
 
 fn scene(edit: impl FnOnce(&mut Scene)) -> Scene {
     let mut s = Scene::load(Path::new("tests/data/tiny_cyclic.toml")).expect("scene loads");
@@ -216,4 +216,71 @@ fn an_unstable_time_step_in_a_cyclic_test_is_a_classified_error_not_nan() {
         Err(e) => panic!("unexpected error {e}"),
         Ok(r) => panic!("finished: {:?}", r.result.cycles),
     }
+}
+
+fn run_on(s: &Scene, threads: usize) -> CyclicRun {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| run_cyclic_scene(s, &mut |_| {}))
+        .expect("run completes")
+}
+
+#[test]
+fn quasi_static_cycles_give_the_explicit_modulus_at_a_moderate_load() {
+    // At SR 0.5 without fatigue both drivers see a nearly elastic beam: the static modulus
+    // must match the explicit cycle's (which carries a little dynamic response from its
+    // 4 ms period) within 3 %; measured 1.7 % on the quick beam.
+    let make = |solver: SolverChoice| {
+        scene(|s| {
+            s.file.fatigue.as_mut().unwrap().enabled = false;
+            s.file.numerics.solver = solver;
+            let t = test_mut(s);
+            t.stress_ratio = 0.5;
+            t.max_cycles = 4.0;
+            t.jump_damage = 0.0;
+        })
+    };
+    let ex = run(&make(SolverChoice::Explicit));
+    let qs = run(&make(SolverChoice::QuasiStatic));
+    assert_eq!(qs.result.end, CyclicEnd::Runout);
+    assert_eq!(qs.summary.solver, "quasi_static");
+    let rel = qs.result.initial_modulus / ex.result.initial_modulus - 1.0;
+    println!(
+        "initial modulus: explicit {:.1} MPa, quasi-static {:.1} MPa ({:+.2} %)",
+        ex.result.initial_modulus * 1e-6,
+        qs.result.initial_modulus * 1e-6,
+        100.0 * rel
+    );
+    assert!(rel.abs() < 0.03, "{rel}");
+    let stats = qs.result.static_stats.expect("static stats");
+    // Seating plus 4 cycles of 2 × 4 load steps, each one committed increment.
+    assert!(stats.increments >= 33, "{stats:?}");
+    assert!(
+        stats.factorisations < stats.iterations,
+        "the factor is reused: {stats:?}"
+    );
+    assert!(qs.result.no_equilibrium.is_none());
+}
+
+#[test]
+fn quasi_static_cycles_give_the_same_bits_on_one_and_two_threads() {
+    let s = scene(|s| {
+        s.file.numerics.solver = SolverChoice::QuasiStatic;
+        let t = test_mut(s);
+        t.stress_ratio = 0.5;
+        t.max_cycles = 200.0;
+    });
+    let a = run_on(&s, 1);
+    let b = run_on(&s, 2);
+    let bits = |r: &CyclicRun| {
+        r.result
+            .cycles
+            .iter()
+            .map(|c| (c.cycle.to_bits(), c.modulus.to_bits(), c.jump.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert!(a.result.cycles.len() > 4);
+    assert_eq!(bits(&a), bits(&b));
 }

@@ -24,12 +24,15 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::four_point::{Gauges, Rig, drive_loading_rollers, load};
+use super::four_point::{Gauges, LOADING_ROLLERS, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
 pub use super::jump::JumpLimit;
 use super::jump::{JumpCaps, JumpPolicy, JumpState};
 use crate::error::{Error, Result, SimFailure};
-use crate::solver::{CycleRate, DamagePlasticFatigue, Solver};
+use crate::solver::{
+    Control, CycleRate, DamagePlasticFatigue, NoEquilibrium, QuasiStatic, Solver, StaticSettings,
+    StaticStats,
+};
 
 /// Loading programme of a cyclic test (SI).
 #[derive(Debug, Clone, Copy)]
@@ -56,6 +59,23 @@ pub struct CyclicProgram {
     pub collapse_deflection_factor: f64,
     /// First guess of the load / roller-travel stiffness (N/m).
     pub stiffness_guess: f64,
+    /// How each load cycle is solved.
+    pub driver: CycleDriver,
+}
+
+/// How the load cycles of a cyclic test are solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CycleDriver {
+    /// Explicit dynamics under the load servo, the haversine over one period.
+    Explicit,
+    /// Static equilibrium at load steps: P_min → P_max in `increments` equal steps and back
+    /// in as many ([`crate::solver::QuasiStatic`]); the period plays no part.
+    QuasiStatic {
+        /// Load steps on each half of the cycle (≥ 1).
+        increments: u32,
+        /// Tolerances and cut-backs of the static solver.
+        settings: StaticSettings,
+    },
 }
 
 /// One explicit cycle.
@@ -106,8 +126,12 @@ pub struct CyclicResult {
     /// Cycle from which no bond tired or yielded any more (the beam shook down and the test
     /// jumped to a runout), if it did.
     pub shakedown_cycle: Option<f64>,
-    /// Steps taken.
+    /// Steps taken (explicit time steps, or committed static increments).
     pub steps: u64,
+    /// Work counters of the static solver, for a quasi-static test.
+    pub static_stats: Option<StaticStats>,
+    /// Why the static solver found no equilibrium, if a collapse was detected that way.
+    pub no_equilibrium: Option<NoEquilibrium>,
 }
 
 /// Loop-carried state of the load servo: roller travel, the work put in (for the energy
@@ -173,6 +197,42 @@ fn explicit_cycle(
     })
 }
 
+/// Solves one load cycle P_min → P_max → P_min as static equilibria at `increments` load
+/// steps each way. A load step without equilibrium ends the cycle at the last solved state;
+/// its peak then falls short of P_max, which the caller reads as a collapse.
+fn static_cycle(
+    s: &mut Solver<DamagePlasticFatigue>,
+    qs: &mut QuasiStatic<DamagePlasticFatigue>,
+    gauges: &Gauges,
+    prog: &CyclicProgram,
+    increments: u32,
+) -> (CycleMeasure, Option<NoEquilibrium>) {
+    let n = increments.max(1);
+    let mut m = CycleMeasure {
+        p_peak: load(s),
+        d_peak: gauges.deflection(&s.particles),
+        d_max: gauges.deflection(&s.particles),
+    };
+    let path = (1..=n)
+        .map(|k| prog.p_min + (prog.p_max - prog.p_min) * f64::from(k) / f64::from(n))
+        .chain(
+            (0..n)
+                .rev()
+                .map(|k| prog.p_min + (prog.p_max - prog.p_min) * f64::from(k) / f64::from(n)),
+        );
+    for target in path {
+        if let Err(e) = qs.solve(s, Control::Load(target)) {
+            return (m, Some(e));
+        }
+        let (p, d) = (load(s), gauges.deflection(&s.particles));
+        if p > m.p_peak {
+            (m.p_peak, m.d_peak) = (p, d);
+        }
+        m.d_max = m.d_max.max(d);
+    }
+    (m, None)
+}
+
 /// The end-of-cycle rates of every bond (one pass, parallel over bonds, each independent).
 fn cycle_rates(s: &Solver<DamagePlasticFatigue>) -> Vec<CycleRate> {
     let law = s.law;
@@ -223,10 +283,6 @@ pub fn run_cyclic(
 ) -> Result<CyclicResult> {
     let dims = rig.dims();
     let dt = s.numerics.dt;
-    let steps_per_cycle = step_budget(prog.period, dt, "load cycle")?
-        .round()
-        .max(20.0) as u64;
-    let tau = prog.period / 20.0;
     let mut sv = ServoState {
         travel: 0.0,
         work: 0.0,
@@ -234,20 +290,26 @@ pub fn run_cyclic(
         x_min_seen: 0.0,
         p_min_seen: 0.0,
     };
-
-    // Seating: ramp the load from 0 to P_min over one period.
-    // Energy guard: cumulative positive work of the rollers, against the kinetic energy.
-    for k in 0..steps_per_cycle {
-        let target = prog.p_min * (k + 1) as f64 / steps_per_cycle as f64;
-        let rate = prog.p_min / prog.period;
-        let dx = servo(s, target, rate, sv.stiffness, tau, dt);
-        sv.travel += dx;
-        sv.work += (load(s) * dx).max(0.0);
-        if k % 50 == 0 {
-            check_health(s, sv.work)?;
+    let (mut qs, steps_per_cycle) = match prog.driver {
+        CycleDriver::QuasiStatic { settings, .. } => {
+            let mut qs = QuasiStatic::new(s, &LOADING_ROLLERS, settings);
+            // Seating: the static state at P_min.
+            qs.solve(s, Control::Load(prog.p_min)).map_err(|e| {
+                Error::sim(
+                    SimFailure::NoStaticEquilibrium,
+                    format!("no static equilibrium at the trough load P_min ({e:?})"),
+                )
+            })?;
+            (Some(qs), 0)
         }
-    }
-    (sv.x_min_seen, sv.p_min_seen) = (sv.travel, load(s));
+        CycleDriver::Explicit => {
+            let steps = step_budget(prog.period, dt, "load cycle")?
+                .round()
+                .max(20.0) as u64;
+            seat_explicit(s, prog, steps, &mut sv)?;
+            (None, steps)
+        }
+    };
 
     let mut cycles = Vec::new();
     let mut n = 0.0f64;
@@ -264,9 +326,19 @@ pub fn run_cyclic(
     let mut d_first = f64::NAN;
     let mut modulus_drop = None;
     let mut collapse = None;
+    let mut no_equilibrium = None;
     let end;
     loop {
-        let m = explicit_cycle(s, gauges, prog, steps_per_cycle, &mut sv)?;
+        let (m, failed) = match (&mut qs, prog.driver) {
+            (Some(qs), CycleDriver::QuasiStatic { increments, .. }) => {
+                static_cycle(s, qs, gauges, prog, increments)
+            }
+            _ => (
+                explicit_cycle(s, gauges, prog, steps_per_cycle, &mut sv)?,
+                None,
+            ),
+        };
+        no_equilibrium = no_equilibrium.or(failed);
         let (p_peak, d_peak, d_max) = (m.p_peak, m.d_peak, m.d_max);
         explicit += 1;
         let modulus = dims.flexural_modulus(p_peak, d_peak);
@@ -300,11 +372,12 @@ pub fn run_cyclic(
         {
             modulus_drop = Some(n);
         }
-        // Collapse from the first cycle on: deflection runaway relative to the first cycle, or
-        // the servo no longer reaching 90 % of the peak load.
+        // Collapse from the first cycle on: deflection runaway relative to the first cycle, the
+        // servo no longer reaching 90 % of the peak load, or no static equilibrium on the path.
         let runaway = d_max > prog.collapse_deflection_factor * d_first;
         let unreachable = p_peak < 0.9 * prog.p_max;
-        if collapse.is_none() && (runaway || unreachable || !modulus.is_finite()) {
+        let lost = failed.is_some();
+        if collapse.is_none() && (runaway || unreachable || lost || !modulus.is_finite()) {
             collapse = Some(n);
         }
         if modulus_drop.is_some() {
@@ -338,7 +411,32 @@ pub fn run_cyclic(
         initial_modulus: e_init,
         shakedown_cycle: jumps.shakedown,
         steps: s.step_count,
+        static_stats: qs.map(|q| q.stats),
+        no_equilibrium,
     })
+}
+
+/// Explicit seating: ramps the load from 0 to P_min over one period under the servo.
+fn seat_explicit(
+    s: &mut Solver<DamagePlasticFatigue>,
+    prog: &CyclicProgram,
+    steps_per_cycle: u64,
+    sv: &mut ServoState,
+) -> Result<()> {
+    let (dt, tau) = (s.numerics.dt, prog.period / 20.0);
+    // Energy guard: cumulative positive work of the rollers, against the kinetic energy.
+    for k in 0..steps_per_cycle {
+        let target = prog.p_min * (k + 1) as f64 / steps_per_cycle as f64;
+        let rate = prog.p_min / prog.period;
+        let dx = servo(s, target, rate, sv.stiffness, tau, dt);
+        sv.travel += dx;
+        sv.work += (load(s) * dx).max(0.0);
+        if k % 50 == 0 {
+            check_health(s, sv.work)?;
+        }
+    }
+    (sv.x_min_seen, sv.p_min_seen) = (sv.travel, load(s));
+    Ok(())
 }
 
 /// One servo-controlled step; returns the roller travel of the step (m, downward positive).

@@ -13,7 +13,9 @@ pub mod snapshot;
 pub mod summary;
 
 pub use cracks::{Crack, CrackMode, cracks};
-pub use cyclic::{CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, JumpLimit, run_cyclic};
+pub use cyclic::{
+    CycleDriver, CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, JumpLimit, run_cyclic,
+};
 pub use four_point::{Gauges, Rig};
 pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
 pub use picture::BeamPicture;
@@ -22,7 +24,7 @@ pub use pipeline::{
 };
 pub use reduction::BeamDims;
 pub use snapshot::Snapshot;
-pub use summary::{CyclicSummary, MonotonicSummary};
+pub use summary::{CyclicSummary, MonotonicSummary, StaticReport};
 
 use crate::error::{Error, Result, SimFailure};
 use crate::scene::{Scene, TestSection};

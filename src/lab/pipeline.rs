@@ -5,14 +5,16 @@
 use std::time::Instant;
 
 use super::{
-    self as lab, CyclicEnd, CyclicProgram, CyclicSummary, MonotonicSummary, Prepared, cracks,
-    run_cyclic, run_monotonic,
+    self as lab, CycleDriver, CyclicEnd, CyclicProgram, CyclicSummary, MonotonicSummary, Prepared,
+    StaticReport, cracks, run_cyclic, run_monotonic,
 };
 use super::{BeamPicture, Crack, CyclicResult, MonotonicResult, Snapshot};
 use crate::error::{Error, Result};
 use crate::scene::lab_data::SnPoint;
-use crate::scene::{Scene, TestSection};
-use crate::solver::{DamagePlastic, DamagePlasticFatigue, FatigueParams, ParallelTasks};
+use crate::scene::{NumericsSection, Scene, SolverChoice, TestSection};
+use crate::solver::{
+    DamagePlastic, DamagePlasticFatigue, FatigueParams, ParallelTasks, StaticSettings,
+};
 
 /// Everything a monotonic run produced.
 #[derive(Debug)]
@@ -110,6 +112,20 @@ pub struct CyclicRun {
     pub parallel_tasks: ParallelTasks,
 }
 
+/// The cycle driver a scene's `[numerics]` chooses.
+fn cycle_driver(n: &NumericsSection) -> CycleDriver {
+    match n.solver {
+        SolverChoice::Explicit => CycleDriver::Explicit,
+        SolverChoice::QuasiStatic => CycleDriver::QuasiStatic {
+            increments: n.static_increments,
+            settings: StaticSettings {
+                tolerance: n.static_tolerance,
+                ..StaticSettings::default()
+            },
+        },
+    }
+}
+
 /// Runs a cyclic scene on the current rayon pool.
 ///
 /// Long because it builds the cyclic programme from the scene and fills the summary field by field.
@@ -164,6 +180,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         failure_modulus_ratio: t.failure_modulus_ratio,
         collapse_deflection_factor: t.collapse_deflection_factor,
         stiffness_guess: guess,
+        driver: cycle_driver(&scene.file.numerics),
     };
     let result = run_cyclic(&mut solver, &rig, &gauges, &prog, progress)?;
     let pic = scene
@@ -202,6 +219,25 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         time_step_s: solver.numerics.dt,
         added_mass_fraction,
         threads: rayon::current_num_threads(),
+        solver: match prog.driver {
+            CycleDriver::Explicit => "explicit",
+            CycleDriver::QuasiStatic { .. } => "quasi_static",
+        },
+        quasi_static: match (prog.driver, result.static_stats) {
+            (
+                CycleDriver::QuasiStatic {
+                    increments,
+                    settings,
+                },
+                Some(stats),
+            ) => Some(StaticReport {
+                increments_per_half_cycle: increments,
+                tolerance: settings.tolerance,
+                stats,
+                no_equilibrium: result.no_equilibrium,
+            }),
+            _ => None,
+        },
         wall_s: start.elapsed().as_secs_f64(),
     };
     Ok(CyclicRun {

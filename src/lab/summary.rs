@@ -4,6 +4,7 @@ use serde::Serialize;
 
 use super::{CyclicEnd, JumpLimit, StopReason};
 use crate::solver::energy::EnergyBalance;
+use crate::solver::{NoEquilibrium, StaticStats};
 use crate::specimen::SizeClass;
 
 /// `summary.json` of a monotonic run (units in the names).
@@ -117,6 +118,24 @@ pub struct CyclicSummary {
     pub added_mass_fraction: f64,
     /// Worker threads.
     pub threads: usize,
+    /// The solver of the load cycles: `explicit` or `quasi_static`.
+    pub solver: &'static str,
+    /// Settings and work of the quasi-static solver, when it solved the cycles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quasi_static: Option<StaticReport>,
     /// Wall-clock time including the P_ult test (s).
     pub wall_s: f64,
+}
+
+/// The quasi-static solver's part of a cyclic `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StaticReport {
+    /// Load steps on each half of a cycle.
+    pub increments_per_half_cycle: u32,
+    /// Residual tolerance (fraction of the load).
+    pub tolerance: f64,
+    /// Work counters (increments, iterations, factorisations, ...).
+    pub stats: StaticStats,
+    /// Why no equilibrium was found, if the test ended that way.
+    pub no_equilibrium: Option<NoEquilibrium>,
 }

@@ -253,6 +253,35 @@ pub struct NumericsSection {
     /// Track the energy balance and report it in `summary.json` (costs a little per step).
     #[serde(default)]
     pub energy_balance: bool,
+    /// How load cycles are solved: `explicit` dynamics (the default) or `quasi_static`
+    /// equilibrium at load steps. Monotonic tests are always explicit.
+    #[serde(default)]
+    pub solver: SolverChoice,
+    /// With `solver = "quasi_static"`: load steps on each half of a load cycle.
+    #[serde(default = "default_static_increments")]
+    pub static_increments: u32,
+    /// With `solver = "quasi_static"`: equilibrium when the residual force norm falls to
+    /// this fraction of the load.
+    #[serde(default = "default_static_tolerance")]
+    pub static_tolerance: f64,
+}
+
+/// The solver of a scene's load cycles.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverChoice {
+    /// Explicit dynamics with local damping, the load over one period.
+    #[default]
+    Explicit,
+    /// Static equilibrium at each load step (implicit, sparse Cholesky).
+    QuasiStatic,
+}
+
+fn default_static_increments() -> u32 {
+    4
+}
+fn default_static_tolerance() -> f64 {
+    1e-8
 }
 
 fn default_dt_factor() -> f64 {
@@ -275,6 +304,9 @@ impl Default for NumericsSection {
             threads: 0,
             record_every: default_record(),
             energy_balance: false,
+            solver: SolverChoice::default(),
+            static_increments: default_static_increments(),
+            static_tolerance: default_static_tolerance(),
         }
     }
 }

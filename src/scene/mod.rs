@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 pub use file::{
     CyclicSection, FatigueSection, MaterialSection, MonotonicSection, NumericsSection,
-    OutputsSection, SceneFile, SpecimenSection, TestSection,
+    OutputsSection, SceneFile, SolverChoice, SpecimenSection, TestSection,
 };
 pub use preset::Preset;
 pub use text::{find_line, toml_error};

@@ -287,5 +287,14 @@ fn numerics(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
     if n.record_every == 0 {
         return Err(c.err("numerics", "record_every", "0".into(), "must be ≥ 1"));
     }
+    if !(1..=1000).contains(&n.static_increments) {
+        return Err(c.err(
+            "numerics",
+            "static_increments",
+            n.static_increments.to_string(),
+            "1 to 1000",
+        ));
+    }
+    c.open("numerics", "static_tolerance", n.static_tolerance, 0.0, 0.1)?;
     Ok(())
 }
