@@ -284,3 +284,30 @@ fn quasi_static_cycles_give_the_same_bits_on_one_and_two_threads() {
     assert!(a.result.cycles.len() > 4);
     assert_eq!(bits(&a), bits(&b));
 }
+
+#[test]
+fn the_packed_full_size_beam_finds_its_static_equilibrium_at_a_seating_load() {
+    // The full-size packing has strips of equal filler discs under each roller, of which
+    // some lift off as the beam bends, and bond forces whose round-off exceeds a relative
+    // tolerance at small loads: the static solver must find the seated state anyway.
+    use cemdem::lab::four_point::LOADING_ROLLERS;
+    use cemdem::lab::prepare;
+    use cemdem::solver::{Control, QuasiStatic, StaticSettings};
+    let scene = Scene::load(Path::new("data/scenes/four_point_cyclic.toml")).expect("scene loads");
+    let params = scene.cohesive_params().expect("parameters");
+    let law = cemdem::solver::DamagePlastic { params };
+    let mut prep = prepare(&scene, law).expect("specimen");
+    let s = &mut prep.solver;
+    let mut qs = QuasiStatic::new(s, &LOADING_ROLLERS, StaticSettings::default());
+    for p in [0.5, 3.0] {
+        let eq = qs.solve(s, Control::Load(p));
+        println!(
+            "P {p} N: {eq:?}, residual history {:?}",
+            qs.residual_history()
+        );
+        assert!(eq.is_ok(), "{eq:?}");
+        let load = qs.driven_load(s);
+        assert!((load - p).abs() < 1e-6 * p, "{load} against {p}");
+    }
+    assert!(s.bonds.iter().all(|b| b.is_intact()));
+}

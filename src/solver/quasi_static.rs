@@ -145,6 +145,9 @@ pub struct QuasiStatic<L: BondLaw> {
     reactions: Vec<f64>,
     r_mean: f64,
     regularisation: f64,
+    /// Round-off floor of the residual norm (N): the force error of a pair whose length is
+    /// computed from coordinates of the beam's size, in quadrature over the bonds.
+    noise: f64,
 }
 
 #[derive(Debug)]
@@ -215,6 +218,7 @@ impl<L: BondLaw> QuasiStatic<L> {
             reactions: vec![0.0; s.rollers.len()],
             r_mean,
             regularisation: 1e-9 * ak,
+            noise: residual_noise(p, &s.bonds),
         }
     }
 
@@ -343,7 +347,9 @@ impl<L: BondLaw> QuasiStatic<L> {
             }
             iterations += 1;
             self.stats.iterations += 1;
-            if self.stale {
+            // A factor assembled at this very point: if it finds no descent, nothing will.
+            let fresh = self.stale;
+            if fresh {
                 self.refactor(s, travel)?;
             }
             self.delta[..dofs].copy_from_slice(&self.residual[..dofs]);
@@ -374,7 +380,7 @@ impl<L: BondLaw> QuasiStatic<L> {
                     norm = new;
                     self.history.push(norm);
                 }
-                None if self.stale => return Err(NoEquilibrium::NotConverged),
+                None if fresh => return Err(NoEquilibrium::NotConverged),
                 None => {
                     // A lagged factor that no longer descends: renew it and retry from the
                     // last accepted point (re-evaluated, so the trial state is that point's).
@@ -507,7 +513,9 @@ impl<L: BondLaw> QuasiStatic<L> {
             r[3 * n] = load - target;
             scale = scale.max(2.0 * target.abs());
         }
-        let floor = 1e-12 * self.pin_stiffness * self.r_mean;
+        // Below the round-off floor no iteration can help: count it as converged.
+        let floor =
+            (self.noise / self.settings.tolerance).max(1e-12 * self.pin_stiffness * self.r_mean);
         let inv_r = 1.0 / self.r_mean;
         let mut sq = 0.0;
         for k in 0..n {
@@ -565,12 +573,10 @@ impl<L: BondLaw> QuasiStatic<L> {
             if e_n < 0.0 {
                 let kn = prm.normal_stiffness(p.radius[i], p.radius[j]);
                 let a = bond_area(p.radius[i], p.radius[j], s.numerics);
-                let ke = element(
-                    &kin,
-                    [a * kn, 0.0, a * kn * ks_ratio],
-                    0.0,
-                    a * kn * e_n / kin.length,
-                );
+                // Sliding in the trial state (its slip moved): no shear stiffness.
+                let sliding = self.slip[q] != s.contacts.slip[q];
+                let ks = if sliding { 0.0 } else { kn * ks_ratio };
+                let ke = element(&kin, [a * kn, 0.0, a * ks], 0.0, a * kn * e_n / kin.length);
                 sys.pattern.add_pair(values, nb + q, i, j, &ke);
             }
         }
@@ -579,16 +585,26 @@ impl<L: BondLaw> QuasiStatic<L> {
         for (q, roller) in s.rollers.iter().enumerate() {
             let driven = self.driven.contains(&q);
             let surface = roller.surface() + if driven { lift } else { 0.0 };
-            for &k in roller.candidates() {
+            // The active set: the discs pressing on the strip in the trial state, or, if none
+            // does, the one closest to it (so that a roller just touching still holds the
+            // beam). A wider band would keep lifting discs in the tangent as tension springs
+            // the residual does not have, and Newton would stall.
+            let overlap = |k: u32| {
                 let ku = k as usize;
-                let overlap = roller.side * (surface - self.trial.y[ku]) + p.radius[ku];
-                // Near contact counts as contact, so a disc about to touch is not left free.
-                if overlap > -1e-6 * p.radius[ku] {
+                roller.side * (surface - self.trial.y[ku]) + p.radius[ku]
+            };
+            let closest = roller
+                .candidates()
+                .iter()
+                .copied()
+                .max_by(|&a, &b| overlap(a).total_cmp(&overlap(b)));
+            for &k in roller.candidates() {
+                if overlap(k) > 0.0 || (Some(k) == closest && overlap(k) <= 0.0) {
                     if driven && travel {
                         sys.pattern.add_travel_spring(values, k, roller.stiffness);
                     } else {
                         sys.pattern
-                            .add_diagonal(values, 3 * ku + 1, roller.stiffness);
+                            .add_diagonal(values, 3 * k as usize + 1, roller.stiffness);
                     }
                 }
             }
@@ -652,6 +668,21 @@ impl<L: BondLaw> QuasiStatic<L> {
         self.stats.increments += 1;
         s.refresh_contacts();
     }
+}
+
+/// The round-off floor of the residual norm (N): a pair length computed from coordinates
+/// of magnitude X carries an error of a few ε X, and its bond force that times A kn; summed
+/// in quadrature over the bonds, with a safety factor of 4.
+fn residual_noise(p: &Particles, bonds: &[Bond]) -> f64 {
+    let extent =
+        p.x.iter()
+            .chain(p.y.iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+    let sq: f64 = bonds
+        .iter()
+        .map(|b| (b.area * b.kn * f64::EPSILON * extent).powi(2))
+        .sum();
+    4.0 * (2.0 * sq).sqrt()
 }
 
 /// Adds a pair force (on disc i; the opposite on disc j; both moments) to the residual.
