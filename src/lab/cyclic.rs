@@ -372,12 +372,30 @@ pub fn run_cyclic(
         {
             modulus_drop = Some(n);
         }
-        // Collapse from the first cycle on: deflection runaway relative to the first cycle, the
-        // servo no longer reaching 90 % of the peak load, or no static equilibrium on the path.
+        // Collapse from the first cycle on: deflection runaway relative to the first cycle, or
+        // the servo (or the static solver) no longer reaching 90 % of the peak load.
         let runaway = d_max > prog.collapse_deflection_factor * d_first;
+        // A lost static equilibrium counts as a collapse only once the deflection has run
+        // away: before that, the static solver cannot tell a collapse from a local snap it
+        // did not resolve, and gives no verdict.
+        if let Some(e) = failed
+            && !runaway
+            && modulus_drop.is_none()
+        {
+            return Err(Error::sim(
+                SimFailure::NoStaticEquilibrium,
+                format!(
+                    "the quasi-static solver found no equilibrium ({e:?}) in cycle {} below \
+                     P_max = {:.4} N, with the deflection {:.2}× the first cycle's (no \
+                     runaway): no verdict; run the scene with numerics.solver = \"explicit\"",
+                    cycles.last().map_or(n, |c: &CycleRecord| c.cycle),
+                    prog.p_max,
+                    d_max / d_first
+                ),
+            ));
+        }
         let unreachable = p_peak < 0.9 * prog.p_max;
-        let lost = failed.is_some();
-        if collapse.is_none() && (runaway || unreachable || lost || !modulus.is_finite()) {
+        if collapse.is_none() && (runaway || unreachable || !modulus.is_finite()) {
             collapse = Some(n);
         }
         if modulus_drop.is_some() {

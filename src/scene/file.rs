@@ -281,7 +281,7 @@ fn default_static_increments() -> u32 {
     4
 }
 fn default_static_tolerance() -> f64 {
-    1e-8
+    1e-5
 }
 
 fn default_dt_factor() -> f64 {

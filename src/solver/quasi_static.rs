@@ -19,6 +19,11 @@
 //! residual by less than [`StaticSettings::refactor_contraction`]: in an elastic or slowly
 //! damaging beam one factorisation serves many load cycles.
 //!
+//! Where Newton stalls (a disc held by few bonds, one of which softens, snaps to a new
+//! position: a local snap-back, which explicit dynamics passes through), the increment goes
+//! on by pseudo-transient relaxation: backward-Euler steps of overdamped dynamics with a
+//! damping that falls as the residual does, until the steps are Newton's again.
+//!
 //! The beam's one rigid mode the rollers leave free (horizontal translation; the rollers push
 //! vertically only) is removed by a horizontal spring of the roller stiffness on one disc,
 //! which carries no force in equilibrium because nothing else pushes horizontally.
@@ -45,15 +50,19 @@ pub struct StaticSettings {
     /// Halvings of a load or displacement increment that did not converge, before the
     /// driver reports that no equilibrium was found.
     pub max_cutbacks: u32,
+    /// Steps of pseudo-transient relaxation allowed for one increment when Newton stalls
+    /// (0 = none): see [`QuasiStatic`].
+    pub relaxation_steps: u32,
 }
 
 impl Default for StaticSettings {
     fn default() -> Self {
         Self {
-            tolerance: 1e-8,
+            tolerance: 1e-5,
             max_iterations: 60,
             refactor_contraction: 0.2,
             max_cutbacks: 6,
+            relaxation_steps: 1000,
         }
     }
 }
@@ -106,6 +115,10 @@ pub struct StaticStats {
     pub analyses: u64,
     /// Increments cut back after a failed attempt.
     pub cutbacks: u64,
+    /// Pseudo-transient relaxation steps (each a factorisation).
+    pub relaxation_steps: u64,
+    /// Increments that needed relaxation to converge.
+    pub relaxed_increments: u64,
     /// Entries of the last Cholesky factor.
     pub factor_entries: u64,
 }
@@ -343,14 +356,15 @@ impl<L: BondLaw> QuasiStatic<L> {
         // A NaN residual is not converged: it iterates (and fails), never commits.
         while norm.is_nan() || norm > tol {
             if iterations >= self.settings.max_iterations || !norm.is_finite() {
-                return Err(NoEquilibrium::NotConverged);
+                norm = self.relax(s, prescribed, travel, target_load)?;
+                break;
             }
             iterations += 1;
             self.stats.iterations += 1;
             // A factor assembled at this very point: if it finds no descent, nothing will.
             let fresh = self.stale;
             if fresh {
-                self.refactor(s, travel)?;
+                self.refactor(s, travel, 0.0)?;
             }
             self.delta[..dofs].copy_from_slice(&self.residual[..dofs]);
             let sys = self.system.as_mut().ok_or(NoEquilibrium::Singular)?;
@@ -380,7 +394,10 @@ impl<L: BondLaw> QuasiStatic<L> {
                     norm = new;
                     self.history.push(norm);
                 }
-                None if fresh => return Err(NoEquilibrium::NotConverged),
+                None if fresh => {
+                    norm = self.relax(s, prescribed, travel, target_load)?;
+                    break;
+                }
                 None => {
                     // A lagged factor that no longer descends: renew it and retry from the
                     // last accepted point (re-evaluated, so the trial state is that point's).
@@ -391,6 +408,57 @@ impl<L: BondLaw> QuasiStatic<L> {
         }
         self.commit(s, prescribed, travel);
         Ok((iterations, norm))
+    }
+
+    /// Pseudo-transient relaxation from the last evaluated point, for an increment where
+    /// Newton stalls (typically a local snap-back: a disc held by few bonds, one of which
+    /// softens). Each step is a backward-Euler step of overdamped dynamics,
+    /// `(K + μ diag K) δ = r`, accepted whatever the residual does, with μ halved after a
+    /// step that lowers the residual norm and doubled after one that raises it: far from
+    /// equilibrium it follows the damped path through the snap that explicit dynamics takes,
+    /// near it μ → 0 and the steps become Newton's. Returns the converged norm.
+    fn relax(
+        &mut self,
+        s: &Solver<L>,
+        prescribed: f64,
+        travel: bool,
+        target_load: f64,
+    ) -> Result<f64, NoEquilibrium> {
+        let dofs = 3 * s.particles.len() + usize::from(travel);
+        let tol = self.settings.tolerance;
+        let mut norm = self.evaluate(s, prescribed, travel, target_load);
+        let start = norm;
+        let mut shift = 1.0f64;
+        for _ in 0..self.settings.relaxation_steps {
+            self.stats.relaxation_steps += 1;
+            self.refactor(s, travel, shift)?;
+            self.delta[..dofs].copy_from_slice(&self.residual[..dofs]);
+            let sys = self.system.as_mut().ok_or(NoEquilibrium::Singular)?;
+            sys.factor.solve(&mut self.delta[..dofs]);
+            for k in 0..dofs {
+                self.du[k] += self.delta[k];
+            }
+            let new = self.evaluate(s, prescribed, travel, target_load);
+            if !new.is_finite() || new > 1e6 * start.max(tol) {
+                for k in 0..dofs {
+                    self.du[k] -= self.delta[k];
+                }
+                norm = self.evaluate(s, prescribed, travel, target_load);
+                shift *= 10.0;
+                continue;
+            }
+            shift = if new < norm { 0.5 * shift } else { 2.0 * shift };
+            norm = new;
+            self.history.push(norm);
+            if norm <= tol {
+                // The factor carries a shift: renew it before the next Newton solve.
+                self.stale = true;
+                self.stats.relaxed_increments += 1;
+                return Ok(norm);
+            }
+        }
+        self.stale = true;
+        Err(NoEquilibrium::NotConverged)
     }
 
     /// Builds the pattern and its symbolic analysis when the pair list or the control kind
@@ -528,8 +596,9 @@ impl<L: BondLaw> QuasiStatic<L> {
         sq.sqrt() / scale.max(floor)
     }
 
-    /// Assembles the secant tangent at the current trial state and factorises it.
-    fn refactor(&mut self, s: &Solver<L>, travel: bool) -> Result<(), NoEquilibrium> {
+    /// Assembles the secant tangent at the current trial state, with its diagonal raised by
+    /// the fraction `shift` (0 for Newton), and factorises it.
+    fn refactor(&mut self, s: &Solver<L>, travel: bool, shift: f64) -> Result<(), NoEquilibrium> {
         let sys = self.system.as_mut().ok_or(NoEquilibrium::Singular)?;
         let values = &mut sys.values;
         values.fill(0.0);
@@ -554,7 +623,9 @@ impl<L: BondLaw> QuasiStatic<L> {
             } else {
                 ([0.0; 3], 0.0)
             };
-            let geometric = b.area * stiff[0] * e_n / kin.length;
+            // Only the tensile part of the geometric term: a compressed pair's negative one
+            // could make the tangent indefinite, which the Cholesky factor cannot take.
+            let geometric = (b.area * stiff[0] * e_n / kin.length).max(0.0);
             let a = b.area;
             let ke = element(
                 &kin,
@@ -576,7 +647,7 @@ impl<L: BondLaw> QuasiStatic<L> {
                 // Sliding in the trial state (its slip moved): no shear stiffness.
                 let sliding = self.slip[q] != s.contacts.slip[q];
                 let ks = if sliding { 0.0 } else { kn * ks_ratio };
-                let ke = element(&kin, [a * kn, 0.0, a * ks], 0.0, a * kn * e_n / kin.length);
+                let ke = element(&kin, [a * kn, 0.0, a * ks], 0.0, 0.0);
                 sys.pattern.add_pair(values, nb + q, i, j, &ke);
             }
         }
@@ -622,6 +693,9 @@ impl<L: BondLaw> QuasiStatic<L> {
         }
         if travel {
             sys.pattern.add_diagonal(values, 3 * n, eps);
+        }
+        if shift > 0.0 {
+            sys.pattern.scale_diagonal(values, 1.0 + shift);
         }
         for &(k, _) in &self.grips {
             for q in 0..3 {
@@ -703,7 +777,8 @@ fn scatter(r: &mut [f64], i: usize, j: usize, f: &super::bonds::PairForce) {
 /// shear displacement and the relative rotation (the derivatives of the explicit step's
 /// kinematics), and the last term is the geometric stiffness of the normal force F_n
 /// (`g = F_n / L`, tension positive): the normal force turning with the pair's axis. The
-/// shear force's geometric term (unsymmetric) is left out.
+/// callers pass tensile forces only, and the shear force's geometric term (unsymmetric) is
+/// left out.
 fn element(k: &PairKinematics, stiff: [f64; 3], kb: f64, g: f64) -> [[f64; 6]; 6] {
     let (nx, ny) = (k.nx, k.ny);
     let bn = [-nx, -ny, 0.0, nx, ny, 0.0];
@@ -742,7 +817,7 @@ fn yield_tangent<L: BondLaw>(
     let kn = committed.kn;
     let ks = kn * prm.shear_to_normal;
     let u_n = length - committed.rest_length;
-    let h = 1e-6 * prm.tensile_strength / kn;
+    let h = 1e-3 * prm.tensile_strength / kn;
     let stress = |dn: f64, ds: f64| {
         let (mut st, mut ex) = (committed.state, *extra);
         let s = law.update(kn, u_n + dn, shear + ds, &mut st, &mut ex);
@@ -908,7 +983,7 @@ mod tests {
         driver.ensure_system(&s, true).expect("system");
         driver.du.fill(0.0);
         driver.evaluate(&s, 0.0, true, 5.0);
-        driver.refactor(&s, true).expect("factor");
+        driver.refactor(&s, true, 0.0).expect("factor");
         let sys = driver.system.as_ref().expect("system");
         let k = sys.pattern.dense(&sys.values);
         let h = 1e-10;
@@ -940,7 +1015,14 @@ mod tests {
         let (cols, rows) = (30, 5);
         let mut s = lattice(cols, rows, law(1.0));
         install(&mut s, cols, rows);
-        let mut driver = QuasiStatic::new(&s, &[2, 3], StaticSettings::default());
+        let mut driver = QuasiStatic::new(
+            &s,
+            &[2, 3],
+            StaticSettings {
+                tolerance: 1e-10,
+                ..StaticSettings::default()
+            },
+        );
         // Seat, then load to a small fraction of the strength.
         let eq = driver
             .solve(&mut s, Control::Load(1.0))
@@ -956,7 +1038,8 @@ mod tests {
         // order in the increment (the pair axis turning under the increment, which the
         // incremental shear measure sees), so convergence is linear with a small rate:
         // measured 3e-3 per iteration here, far below the refactor threshold.
-        assert!(eq.iterations <= 4, "{eq:?}");
+        assert!(eq.iterations <= 5, "{eq:?}");
+        assert!(ratios.len() >= 3, "{ratios:?}");
         assert!(ratios.iter().all(|&q| q < 1e-2), "{ratios:?}");
         assert!((driver.driven_load(&s) - 20.0).abs() <= 1e-6 * 20.0);
         assert!(s.bonds.iter().all(|b| b.state.damage == 0.0));

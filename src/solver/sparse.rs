@@ -153,6 +153,19 @@ impl Pattern {
         }
     }
 
+    /// Multiplies every diagonal entry by `factor`.
+    pub fn scale_diagonal(&self, values: &mut [f64], factor: f64) {
+        for c in 0..self.discs {
+            for q in 0..3 {
+                values[self.diag(c, q, q)] *= factor;
+            }
+        }
+        if self.dofs > 3 * self.discs {
+            let end = self.col_ptr[self.dofs];
+            values[end - 1] *= factor;
+        }
+    }
+
     /// Adds a spring of stiffness `k` between disc `disc`'s y displacement and the travel
     /// unknown, whose displacement enters the spring with the opposite sign.
     #[inline]
