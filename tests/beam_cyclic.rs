@@ -311,3 +311,36 @@ fn the_packed_full_size_beam_finds_its_static_equilibrium_at_a_seating_load() {
     }
     assert!(s.bonds.iter().all(|b| b.is_intact()));
 }
+
+#[test]
+fn the_full_size_beam_at_sr_077_gets_through_its_first_static_cycle_near_the_explicit_modulus() {
+    // The full-size beam at its shipped stress ratio: on the first loading a loading roller
+    // hovers nanometres above the beam and some load steps snap, which the static solver
+    // alone does not get through (the roller's weak gap spring and the explicit hold do).
+    // The first cycle's modulus must be within 3 % of the shipped explicit run's initial
+    // modulus, at the same P_ult (measured: +1.3 %).
+    let shipped: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string("reports/four_point_cyclic/summary.json").expect("report"),
+    )
+    .expect("json");
+    let num = |k: &str| shipped[k].as_f64().expect(k);
+    let mut s = Scene::load(Path::new("data/scenes/four_point_cyclic.toml")).expect("scene");
+    s.file.numerics.solver = SolverChoice::QuasiStatic;
+    let t = test_mut(&mut s);
+    t.ultimate_load_n = Some(num("ultimate_load_n"));
+    t.max_cycles = 1.0;
+    let r = run(&s);
+    let e = r.result.initial_modulus * 1e-6;
+    let rel = e / num("initial_modulus_mpa") - 1.0;
+    let q = r.summary.quasi_static.as_ref().expect("static report");
+    println!(
+        "first-cycle modulus {e:.1} MPa ({:+.2} % against explicit); {} explicit holds, {} steps; {:?}",
+        100.0 * rel,
+        q.explicit_holds,
+        q.explicit_hold_steps,
+        q.stats
+    );
+    assert!(rel.abs() < 0.03, "{rel}");
+    assert!(r.result.no_equilibrium.is_none());
+    assert_eq!(r.result.cycles.len(), 1);
+}

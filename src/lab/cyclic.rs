@@ -132,6 +132,11 @@ pub struct CyclicResult {
     pub static_stats: Option<StaticStats>,
     /// Why the static solver found no equilibrium, if a collapse was detected that way.
     pub no_equilibrium: Option<NoEquilibrium>,
+    /// Load steps of a quasi-static test that the static solver could not solve alone and
+    /// an explicit hold settled, and the explicit steps those holds took.
+    pub explicit_holds: u64,
+    /// See `explicit_holds`.
+    pub explicit_hold_steps: u64,
 }
 
 /// Loop-carried state of the load servo: roller travel, the work put in (for the energy
@@ -206,6 +211,7 @@ fn static_cycle(
     gauges: &Gauges,
     prog: &CyclicProgram,
     increments: u32,
+    hold: &mut Hold,
 ) -> (CycleMeasure, Option<NoEquilibrium>) {
     let n = increments.max(1);
     let mut m = CycleMeasure {
@@ -221,7 +227,9 @@ fn static_cycle(
                 .map(|k| prog.p_min + (prog.p_max - prog.p_min) * f64::from(k) / f64::from(n)),
         );
     for target in path {
-        if let Err(e) = qs.solve(s, Control::Load(target)) {
+        if let Err(e) = qs.solve(s, Control::Load(target))
+            && let Err(e) = hold.settle(s, qs, target, e)
+        {
             return (m, Some(e));
         }
         let (p, d) = (load(s), gauges.deflection(&s.particles));
@@ -231,6 +239,89 @@ fn static_cycle(
         m.d_max = m.d_max.max(d);
     }
     (m, None)
+}
+
+/// The explicit hold of the quasi-static driver: where the static solver finds no
+/// equilibrium at a load step (a snap it could not follow), explicit dynamics under the load
+/// servo hold that load from the last committed state, in chunks, and after each chunk the
+/// static solver tries again from the dynamic state, without cut-backs or relaxation (and,
+/// after the last chunk, with both). The
+/// damped dynamics take the physical path through the snap; the static solver polishes the
+/// state they reach.
+#[derive(Debug, Clone, Copy)]
+struct Hold {
+    /// Explicit steps of one chunk.
+    chunk: u64,
+    /// Chunks before the hold gives up.
+    max_chunks: u32,
+    /// Servo time constant (s) and the load / travel stiffness (N/m).
+    tau: f64,
+    stiffness: f64,
+    /// Counters for the summary.
+    holds: u64,
+    steps: u64,
+}
+
+impl Hold {
+    fn new(prog: &CyclicProgram, dt: f64) -> Self {
+        let per_cycle = (prog.period / dt).round().max(20.0) as u64;
+        Self {
+            chunk: (per_cycle / 20).max(10),
+            max_chunks: 20,
+            tau: prog.period / 20.0,
+            stiffness: prog.stiffness_guess,
+            holds: 0,
+            steps: 0,
+        }
+    }
+
+    /// Holds `target` explicitly until the static solver converges; if it does not within
+    /// the chunks, the static solver tries once more from the held state with the default
+    /// relaxation budget. Returns the static solver's error if that fails too (or the first
+    /// error if the state went non-finite).
+    fn settle(
+        &mut self,
+        s: &mut Solver<DamagePlasticFatigue>,
+        qs: &mut QuasiStatic<DamagePlasticFatigue>,
+        target: f64,
+        first: NoEquilibrium,
+    ) -> std::result::Result<(), NoEquilibrium> {
+        if self.max_chunks == 0 {
+            return Err(first);
+        }
+        self.holds += 1;
+        let main = *qs.settings();
+        qs.set_settings(StaticSettings {
+            max_cutbacks: 0,
+            relaxation_steps: 0,
+            ..main
+        });
+        let dt = s.numerics.dt;
+        let mut outcome = Err(first);
+        for _ in 0..self.max_chunks {
+            for _ in 0..self.chunk {
+                servo(s, target, 0.0, self.stiffness, self.tau, dt);
+            }
+            self.steps += self.chunk;
+            if !s.particles.y.iter().all(|v| v.is_finite()) {
+                break;
+            }
+            if qs.solve(s, Control::Load(target)).is_ok() {
+                outcome = Ok(());
+                break;
+            }
+        }
+        // Last resort, from the held state: the static solver with its full relaxation.
+        if outcome.is_err() && s.particles.y.iter().all(|v| v.is_finite()) {
+            qs.set_settings(StaticSettings {
+                relaxation_steps: StaticSettings::default().relaxation_steps,
+                ..main
+            });
+            outcome = qs.solve(s, Control::Load(target)).map(|_| ());
+        }
+        qs.set_settings(main);
+        outcome
+    }
 }
 
 /// The end-of-cycle rates of every bond (one pass, parallel over bonds, each independent).
@@ -321,6 +412,7 @@ pub fn run_cyclic(
         max_cycles: prog.max_cycles,
         resolve_omega: prog.resolve_omega,
     };
+    let mut hold = Hold::new(prog, dt);
     let mut jumps = JumpState::default();
     let mut e_init = f64::NAN;
     let mut d_first = f64::NAN;
@@ -331,7 +423,7 @@ pub fn run_cyclic(
     loop {
         let (m, failed) = match (&mut qs, prog.driver) {
             (Some(qs), CycleDriver::QuasiStatic { increments, .. }) => {
-                static_cycle(s, qs, gauges, prog, increments)
+                static_cycle(s, qs, gauges, prog, increments, &mut hold)
             }
             _ => (
                 explicit_cycle(s, gauges, prog, steps_per_cycle, &mut sv)?,
@@ -431,6 +523,8 @@ pub fn run_cyclic(
         steps: s.step_count,
         static_stats: qs.map(|q| q.stats),
         no_equilibrium,
+        explicit_holds: hold.holds,
+        explicit_hold_steps: hold.steps,
     })
 }
 

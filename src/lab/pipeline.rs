@@ -120,6 +120,9 @@ fn cycle_driver(n: &NumericsSection) -> CycleDriver {
             increments: n.static_increments,
             settings: StaticSettings {
                 tolerance: n.static_tolerance,
+                // Few relaxation steps (each a factorisation): where they do not settle a
+                // load step, the cyclic driver's explicit hold does, at a fraction of the cost.
+                relaxation_steps: 30,
                 ..StaticSettings::default()
             },
         },
@@ -235,6 +238,8 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
                 tolerance: settings.tolerance,
                 stats,
                 no_equilibrium: result.no_equilibrium,
+                explicit_holds: result.explicit_holds,
+                explicit_hold_steps: result.explicit_hold_steps,
             }),
             _ => None,
         },

@@ -138,4 +138,8 @@ pub struct StaticReport {
     pub stats: StaticStats,
     /// Why no equilibrium was found, if the test ended that way.
     pub no_equilibrium: Option<NoEquilibrium>,
+    /// Load steps the static solver could not solve alone, settled by an explicit hold.
+    pub explicit_holds: u64,
+    /// Explicit time steps of those holds.
+    pub explicit_hold_steps: u64,
 }

@@ -241,6 +241,11 @@ impl<L: BondLaw> QuasiStatic<L> {
         &self.settings
     }
 
+    /// Replaces the settings (the kept factor and counters stay).
+    pub fn set_settings(&mut self, settings: StaticSettings) {
+        self.settings = settings;
+    }
+
     /// Grips discs: each listed disc's displacement and rotation are prescribed, by the given
     /// increment `[dx, dy, dθ]` (m, m, rad) in every [`Control::Displacement`] step and by
     /// zero under load control. Replaces earlier grips; with any grip the horizontal pin
@@ -654,13 +659,27 @@ impl<L: BondLaw> QuasiStatic<L> {
         }
         let n = p.len();
         let lift = if travel { du[3 * n] } else { 0.0 };
+        // Whether a driven roller, and whether a support, carries load in the trial state (the
+        // reactions of the last evaluation, which is at the current trial state).
+        let carried = |driven: bool| {
+            (0..s.rollers.len())
+                .any(|q| self.driven.contains(&q) == driven && self.reactions[q] != 0.0)
+        };
+        let (driven_carry, support_carry) = (carried(true), carried(false));
         for (q, roller) in s.rollers.iter().enumerate() {
             let driven = self.driven.contains(&q);
             let surface = roller.surface() + if driven { lift } else { 0.0 };
             // The active set: the discs pressing on the strip in the trial state, or, if none
-            // does, the one closest to it (so that a roller just touching still holds the
-            // beam). A wider band would keep lifting discs in the tangent as tension springs
-            // the residual does not have, and Newton would stall.
+            // does, the one closest to it: with a weak spring ([`GAP_STIFFNESS`]) when another
+            // roller of its group carries load (the supports; the driven rollers under load
+            // control, which share one travel), else with the full spring, so that rollers
+            // just touching hold the beam. A wider band would keep lifting discs in the tangent as
+            // tension springs the residual does not have, and Newton would stall.
+            let gap_spring = if (driven && travel && driven_carry) || (!driven && support_carry) {
+                GAP_STIFFNESS
+            } else {
+                1.0
+            };
             let overlap = |k: u32| {
                 let ku = k as usize;
                 roller.side * (surface - self.trial.y[ku]) + p.radius[ku]
@@ -671,13 +690,18 @@ impl<L: BondLaw> QuasiStatic<L> {
                 .copied()
                 .max_by(|&a, &b| overlap(a).total_cmp(&overlap(b)));
             for &k in roller.candidates() {
-                if overlap(k) > 0.0 || (Some(k) == closest && overlap(k) <= 0.0) {
-                    if driven && travel {
-                        sys.pattern.add_travel_spring(values, k, roller.stiffness);
-                    } else {
-                        sys.pattern
-                            .add_diagonal(values, 3 * k as usize + 1, roller.stiffness);
-                    }
+                let stiffness = if overlap(k) > 0.0 {
+                    roller.stiffness
+                } else if Some(k) == closest {
+                    gap_spring * roller.stiffness
+                } else {
+                    continue;
+                };
+                if driven && travel {
+                    sys.pattern.add_travel_spring(values, k, stiffness);
+                } else {
+                    sys.pattern
+                        .add_diagonal(values, 3 * k as usize + 1, stiffness);
                 }
             }
         }
@@ -744,6 +768,13 @@ impl<L: BondLaw> QuasiStatic<L> {
         s.refresh_contacts();
     }
 }
+
+/// The tangent's spring, as a fraction of the roller stiffness, for the disc closest to a
+/// roller that touches none while another roller of its group carries load: enough to keep a roller that has just lost contact from leaving
+/// a free mode, small enough that Newton's step does not count on a contact force the
+/// residual does not have (a roller hovering nanometres above the beam otherwise makes the
+/// iteration creep at a few per cent a step).
+const GAP_STIFFNESS: f64 = 1e-3;
 
 /// The round-off floor of the residual norm (N): a pair length computed from coordinates
 /// of magnitude X carries an error of a few ε X, and its bond force that times A kn; summed
