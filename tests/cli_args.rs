@@ -93,6 +93,8 @@ fn cases() -> Vec<Case> {
         with(&bench, &["--threads", "{}"], "--threads"),
         with(&bench, &["--discs", "{}"], "--discs"),
         with(&bench, &["--bond-factor", "{}"], "--bond-factor"),
+        with(&bench, &["--static", "--repeats", "{}"], "--repeats"),
+        with(&bench, &["--static", "--discs", "{}"], "--discs"),
         case(
             &[
                 "sn",
@@ -317,4 +319,29 @@ fn every_numeric_argument_is_refused_or_accepted_never_a_panic_or_a_hang() {
         jobs.len(),
         failures.join("\n")
     );
+}
+
+#[test]
+fn the_static_benchmark_reports_a_factorisation_and_an_iteration_cost() {
+    let out = Command::new(env!("CARGO_BIN_EXE_cemdem"))
+        .args([
+            "bench",
+            "tests/data/tiny_monotonic.toml",
+            "--static",
+            "--repeats",
+            "3",
+        ])
+        .output()
+        .expect("cemdem runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let row = text.lines().last().expect("a row");
+    let cols: Vec<f64> = row
+        .split('|')
+        .map(|c| c.trim().parse::<f64>().expect("a number"))
+        .collect();
+    // discs, bonds, unknowns = 3 discs + 1, factor entries ≥ unknowns, costs > 0.
+    assert_eq!(cols[2], 3.0 * cols[0] + 1.0, "{row}");
+    assert!(cols[3] >= cols[2], "{row}");
+    assert!(cols[4] > 0.0 && cols[5] > 0.0, "{row}");
 }

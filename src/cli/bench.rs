@@ -57,6 +57,12 @@ pub struct BenchArgs {
     /// cyclic test does, instead of the plain damage–plasticity law of a monotonic test
     #[arg(long)]
     pub fatigue: bool,
+    /// Measure the quasi-static solver instead of the explicit step: per disc count, the
+    /// cost of one factorisation of the tangent and of one Newton iteration (a residual
+    /// evaluation and a solve with the kept factor), the factor's entries and its memory per
+    /// disc, and the growth exponents against disc count.
+    #[arg(long = "static")]
+    pub quasi_static: bool,
     /// Internal: measure one case in this process and print it as one JSON line.
     #[arg(long, hide = true)]
     pub child: bool,
@@ -79,6 +85,23 @@ struct Case {
     setup_s: f64,
 }
 
+/// One measured case of the quasi-static solver.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StaticCase {
+    discs: usize,
+    bonds: usize,
+    unknowns: usize,
+    factor_entries: usize,
+    /// Median time of one factorisation, assembly included (s).
+    factorisation_s: f64,
+    /// Median time of one Newton iteration with the kept factor (s).
+    iteration_s: f64,
+    /// Factor values and row indices (8 bytes each) per disc.
+    factor_bytes_per_disc: f64,
+    peak_rss_bytes: usize,
+    setup_s: f64,
+}
+
 /// Executes `cemdem bench`.
 ///
 /// Long because it validates every argument, runs each case in a child process and prints the table.
@@ -94,6 +117,23 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     }
     args::number("--bond-factor", a.bond_factor, 1.0, 2.0, true)?;
     let scene = Scene::load(&a.scene)?;
+    if a.child && a.quasi_static {
+        let target = a.discs.first().copied();
+        let case = super::with_threads(1, || {
+            let params = scene.cohesive_params()?;
+            let t_setup = Instant::now();
+            let solver = match &a.disc_file {
+                Some(f) => peer_beam(&scene, f, a.bond_factor, DamagePlastic { params })?,
+                None => scaled_beam(&scene, target, DamagePlastic { params })?,
+            };
+            measure_static(solver, t_setup, a.repeats)
+        })??;
+        println!("{}", serde_json::to_string(&case)?);
+        return Ok(());
+    }
+    if a.quasi_static {
+        return execute_static(a);
+    }
     if a.child {
         let t = a.threads.first().copied().unwrap_or(1);
         let target = a.discs.first().copied();
@@ -190,8 +230,147 @@ fn child_case_with<L: BondLaw>(
     measure(solver, t_setup, a.steps, a.repeats, threads)
 }
 
+/// The quasi-static table: one child process per size, one thread, then the growth
+/// exponents of the factorisation and iteration costs (least squares of log cost on log
+/// discs).
+fn execute_static(a: &BenchArgs) -> Result<(), Error> {
+    println!(
+        "scene {}; quasi-static solver, one thread, {} repeats, median; one process per case",
+        a.scene.display(),
+        a.repeats
+    );
+    println!(
+        "discs | bonds | unknowns | factor entries | factorisation ms | iteration ms | factor B/disc | peak RSS B/disc"
+    );
+    let sizes: Vec<Option<usize>> = if a.discs.is_empty() {
+        vec![None]
+    } else {
+        a.discs.iter().map(|&n| Some(n)).collect()
+    };
+    let mut csv = String::from(
+        "discs,bonds,unknowns,factor_entries,factorisation_ms,iteration_ms,\
+         factor_bytes_per_disc,peak_rss_bytes_per_disc,setup_s\n",
+    );
+    let mut cases = Vec::new();
+    for size in sizes {
+        let out = child_output(a, size, 1)?;
+        let c: StaticCase = serde_json::from_str(&out)
+            .map_err(|e| Error::Bench(format!("unreadable benchmark result {out:?}: {e}")))?;
+        let rss = c.peak_rss_bytes as f64 / c.discs as f64;
+        println!(
+            "{:>5} | {:>5} | {:>8} | {:>14} | {:>16.2} | {:>12.3} | {:>13.0} | {:>15.0}",
+            c.discs,
+            c.bonds,
+            c.unknowns,
+            c.factor_entries,
+            c.factorisation_s * 1e3,
+            c.iteration_s * 1e3,
+            c.factor_bytes_per_disc,
+            rss
+        );
+        csv.push_str(&format!(
+            "{},{},{},{},{:.4},{:.4},{:.1},{:.1},{:.2}\n",
+            c.discs,
+            c.bonds,
+            c.unknowns,
+            c.factor_entries,
+            c.factorisation_s * 1e3,
+            c.iteration_s * 1e3,
+            c.factor_bytes_per_disc,
+            rss,
+            c.setup_s
+        ));
+        cases.push(c);
+    }
+    if cases.len() >= 2 {
+        let slope = |f: &dyn Fn(&StaticCase) -> f64| {
+            let pts: Vec<(f64, f64)> = cases
+                .iter()
+                .map(|c| ((c.discs as f64).ln(), f(c).ln()))
+                .collect();
+            let n = pts.len() as f64;
+            let (mx, my) = (
+                pts.iter().map(|p| p.0).sum::<f64>() / n,
+                pts.iter().map(|p| p.1).sum::<f64>() / n,
+            );
+            let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+            let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+            sxy / sxx
+        };
+        println!(
+            "growth with disc count: factorisation n^{:.2}, iteration n^{:.2}, factor entries n^{:.2}",
+            slope(&|c| c.factorisation_s),
+            slope(&|c| c.iteration_s),
+            slope(&|c| c.factor_entries as f64)
+        );
+    }
+    if let Some(path) = &a.csv {
+        write_file(path, csv.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Seats the beam at a small load (elastic), then times factorisations and
+/// iterations at that state under load control.
+fn measure_static<L: BondLaw>(
+    mut solver: Solver<L>,
+    t_setup: Instant,
+    repeats: usize,
+) -> Result<StaticCase, Error> {
+    use crate::lab::four_point::LOADING_ROLLERS;
+    use crate::solver::{Control, QuasiStatic, StaticSettings};
+    let setup_s = t_setup.elapsed().as_secs_f64();
+    let mut qs = QuasiStatic::new(&solver, &LOADING_ROLLERS, StaticSettings::default());
+    let fail = |e| Error::Bench(format!("the static solver found no equilibrium: {e:?}"));
+    let depth = solver.particles.y.iter().cloned().fold(f64::MIN, f64::max)
+        - solver.particles.y.iter().cloned().fold(f64::MAX, f64::min);
+    // A load of 1 % of σt times the beam's section (about 1.6 % of the full-size beam's
+    // strength), reached in two steps as a cyclic test seats: elastic.
+    let load = 0.01 * solver.law.params().tensile_strength * solver.numerics.thickness * depth;
+    for p in [0.1 * load, load] {
+        qs.solve(&mut solver, Control::Load(p)).map_err(fail)?;
+    }
+    let median = |mut t: Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let reps = repeats.max(3);
+    let mut tf = Vec::new();
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        qs.factorise_committed(&solver, true).map_err(fail)?;
+        tf.push(t0.elapsed().as_secs_f64());
+    }
+    let mut ti = Vec::new();
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        std::hint::black_box(qs.iterate_committed(&solver, true));
+        ti.push(t0.elapsed().as_secs_f64());
+    }
+    let n = solver.particles.len();
+    let entries = qs.stats.factor_entries as usize;
+    Ok(StaticCase {
+        discs: n,
+        bonds: solver.bonds.len(),
+        unknowns: 3 * n + 1,
+        factor_entries: entries,
+        factorisation_s: median(tf),
+        iteration_s: median(ti),
+        factor_bytes_per_disc: (16 * entries) as f64 / n as f64,
+        peak_rss_bytes: peak_rss_bytes(),
+        setup_s,
+    })
+}
+
 /// Runs one case in a child process and parses its JSON line.
 fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case, Error> {
+    let line = child_output(a, size, threads)?;
+    serde_json::from_str(&line)
+        .map_err(|e| Error::Bench(format!("unreadable benchmark result {line:?}: {e}")))
+}
+
+/// Runs one case in a child process and returns its last output line.
+fn child_output(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<String, Error> {
     let exe = std::env::current_exe().map_err(|e| Error::io("the cemdem executable", e))?;
     let mut cmd = Command::new(exe);
     cmd.arg("bench")
@@ -203,6 +382,9 @@ fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case
         .arg(format!("--bond-factor={}", a.bond_factor));
     if a.fatigue {
         cmd.arg("--fatigue");
+    }
+    if a.quasi_static {
+        cmd.arg("--static");
     }
     if let Some(f) = &a.disc_file {
         cmd.arg("--disc-file").arg(f);
@@ -220,9 +402,7 @@ fn child_case(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<Case
         )));
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().last().unwrap_or_default();
-    serde_json::from_str(line)
-        .map_err(|e| Error::Bench(format!("unreadable benchmark result {line:?}: {e}")))
+    Ok(text.lines().last().unwrap_or_default().to_string())
 }
 
 fn rayon_threads(t: usize) -> usize {

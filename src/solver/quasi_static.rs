@@ -323,6 +323,44 @@ impl<L: BondLaw> QuasiStatic<L> {
         Ok(done)
     }
 
+    /// One numeric factorisation of the tangent at the committed state of `s` (assembly
+    /// included), under displacement control (`load_control` false) or load control: the
+    /// kernel whose cost a benchmark measures. Leaves the committed state unchanged.
+    pub fn factorise_committed(
+        &mut self,
+        s: &Solver<L>,
+        load_control: bool,
+    ) -> Result<(), NoEquilibrium> {
+        self.ensure_system(s, load_control)?;
+        self.du.fill(0.0);
+        let target = if load_control {
+            self.driven_load(s)
+        } else {
+            0.0
+        };
+        self.evaluate(s, 0.0, load_control, target);
+        self.refactor(s, load_control, 0.0)
+    }
+
+    /// One modified-Newton iteration's work at the committed state of `s` with the kept
+    /// factor: a residual evaluation and a solve (no line search, nothing committed). Returns
+    /// the relative residual norm; call [`QuasiStatic::factorise_committed`] first.
+    pub fn iterate_committed(&mut self, s: &Solver<L>, load_control: bool) -> f64 {
+        let dofs = 3 * s.particles.len() + usize::from(load_control);
+        self.du.fill(0.0);
+        let target = if load_control {
+            self.driven_load(s)
+        } else {
+            0.0
+        };
+        let norm = self.evaluate(s, 0.0, load_control, target);
+        self.delta[..dofs].copy_from_slice(&self.residual[..dofs]);
+        if let Some(sys) = self.system.as_mut() {
+            sys.factor.solve(&mut self.delta[..dofs]);
+        }
+        norm
+    }
+
     /// Sum of the driven rollers' committed reactions (N).
     pub fn driven_load(&self, s: &Solver<L>) -> f64 {
         self.driven.iter().map(|&k| s.rollers[k].reaction_y).sum()
