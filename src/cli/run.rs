@@ -71,7 +71,7 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
         crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
         let s = &run.summary;
         println!(
-            "{}: N_f = {:.0} ({:?}) at SR {:.2}, P_max {:.1} N; initial modulus {:.0} MPa; {} explicit cycles, \
+            "{}: N_f = {:.0} ({:?}) at SR {:.2}, P_max {:.1} N; initial modulus {:.0} MPa; {} solved cycles, \
              {} steps; {:.1} s wall on {} threads → {}",
             a.scene.display(),
             s.cycles_to_failure,

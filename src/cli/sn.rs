@@ -38,7 +38,7 @@ pub fn execute(a: &SnArgs) -> Result<(), Error> {
     let points = super::with_threads(a.threads, || {
         run_sn(&scene, &a.stress_ratios, &mut |sr, s| {
             eprintln!(
-                "SR {sr:.2}: N_f = {:.0} ({:?}), {} explicit cycles, {:.1} s",
+                "SR {sr:.2}: N_f = {:.0} ({:?}), {} solved cycles, {:.1} s",
                 s.cycles_to_failure, s.failure_mode, s.explicit_cycles, s.wall_s
             )
         })

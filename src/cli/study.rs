@@ -100,7 +100,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
                 r
             }
             None => {
-                eprintln!("reference: every cycle explicit (ΔN = 1) …");
+                eprintln!("reference: every cycle solved (ΔN = 1) …");
                 let r = reference_run(&scene)?;
                 cache.store_jump_reference(&r)?;
                 r
@@ -113,7 +113,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         let ref_wall = reference.wall_s;
         cycle_jump_study(&scene, &a.tolerances, reference, &mut |r| {
             eprintln!(
-                "  tolerance {}: N_f = {:.0} (error {:.2} %), curve RMS {:.4}, {} explicit cycles, {:.1} s ({:.1}× faster)",
+                "  tolerance {}: N_f = {:.0} (error {:.2} %), curve RMS {:.4}, {} solved cycles, {:.1} s ({:.1}× faster)",
                 r.tolerance,
                 r.cycles_to_failure,
                 r.error_cycles_to_failure * 100.0,
