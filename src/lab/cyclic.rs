@@ -245,9 +245,8 @@ fn static_cycle(
 /// equilibrium at a load step (a snap it could not follow), explicit dynamics under the load
 /// servo hold that load from the last committed state, in chunks, and after each chunk the
 /// static solver tries again from the dynamic state, without cut-backs or relaxation (and,
-/// after the last chunk, with both). The
-/// damped dynamics take the physical path through the snap; the static solver polishes the
-/// state they reach.
+/// after the last chunk, with both). The damped dynamics take the physical path through the
+/// snap; the static solver polishes the state they reach.
 #[derive(Debug, Clone, Copy)]
 struct Hold {
     /// Explicit steps of one chunk.
@@ -286,9 +285,6 @@ impl Hold {
         target: f64,
         first: NoEquilibrium,
     ) -> std::result::Result<(), NoEquilibrium> {
-        if self.max_chunks == 0 {
-            return Err(first);
-        }
         self.holds += 1;
         let main = *qs.settings();
         qs.set_settings(StaticSettings {
