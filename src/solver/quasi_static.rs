@@ -711,8 +711,8 @@ impl<L: BondLaw> QuasiStatic<L> {
             // does, the one closest to it: with a weak spring ([`GAP_STIFFNESS`]) when another
             // roller of its group carries load (the supports; the driven rollers under load
             // control, which share one travel), else with the full spring, so that rollers
-            // just touching hold the beam. A wider band would keep lifting discs in the tangent as
-            // tension springs the residual does not have, and Newton would stall.
+            // just touching hold the beam. A wider band would keep lifting discs in the
+            // tangent as tension springs the residual does not have, and Newton would stall.
             let gap_spring = if (driven && travel && driven_carry) || (!driven && support_carry) {
                 GAP_STIFFNESS
             } else {
@@ -808,10 +808,10 @@ impl<L: BondLaw> QuasiStatic<L> {
 }
 
 /// The tangent's spring, as a fraction of the roller stiffness, for the disc closest to a
-/// roller that touches none while another roller of its group carries load: enough to keep a roller that has just lost contact from leaving
-/// a free mode, small enough that Newton's step does not count on a contact force the
-/// residual does not have (a roller hovering nanometres above the beam otherwise makes the
-/// iteration creep at a few per cent a step).
+/// roller that touches none while another roller of its group carries load: enough to keep
+/// a roller that has just lost contact from leaving a free mode, small enough that Newton's
+/// step does not count on a contact force the residual does not have (a roller hovering
+/// nanometres above the beam otherwise makes the iteration creep at a few per cent a step).
 const GAP_STIFFNESS: f64 = 1e-3;
 
 /// The round-off floor of the residual norm (N): a pair length computed from coordinates
