@@ -165,11 +165,7 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     println!(
         "threads | discs | bonds | ns/bond-step | ns/particle-step | speed-up | solver B/disc | peak RSS B/disc"
     );
-    let sizes: Vec<Option<usize>> = if a.discs.is_empty() {
-        vec![None]
-    } else {
-        a.discs.iter().map(|&n| Some(n)).collect()
-    };
+    let sizes = sizes(a);
     let mut csv = String::from(
         "threads,discs,bonds,contacts,ns_per_bond_step,ns_per_particle_step,speedup,\
          solver_bytes_per_disc,peak_rss_bytes_per_disc,setup_s\n",
@@ -242,11 +238,7 @@ fn execute_static(a: &BenchArgs) -> Result<(), Error> {
     println!(
         "discs | bonds | unknowns | factor entries | factorisation ms | iteration ms | factor B/disc | peak RSS B/disc"
     );
-    let sizes: Vec<Option<usize>> = if a.discs.is_empty() {
-        vec![None]
-    } else {
-        a.discs.iter().map(|&n| Some(n)).collect()
-    };
+    let sizes = sizes(a);
     let mut csv = String::from(
         "discs,bonds,unknowns,factor_entries,factorisation_ms,iteration_ms,\
          factor_bytes_per_disc,peak_rss_bytes_per_disc,setup_s\n",
@@ -403,6 +395,15 @@ fn child_output(a: &BenchArgs, size: Option<usize>, threads: usize) -> Result<St
     }
     let text = String::from_utf8_lossy(&out.stdout);
     Ok(text.lines().last().unwrap_or_default().to_string())
+}
+
+/// The beam sizes of `--discs` (none: the scene's own beam).
+fn sizes(a: &BenchArgs) -> Vec<Option<usize>> {
+    if a.discs.is_empty() {
+        vec![None]
+    } else {
+        a.discs.iter().map(|&n| Some(n)).collect()
+    }
 }
 
 fn rayon_threads(t: usize) -> usize {
