@@ -4,7 +4,7 @@ use std::path::Path;
 
 use cemdem::lab::{BeamDims, MonotonicResult};
 use cemdem::lab::{MonotonicRun, run_monotonic_scene};
-use cemdem::scene::Scene;
+use cemdem::scene::{Preset, Scene, SolverChoice};
 
 fn run(scene: &str, threads: usize) -> MonotonicRun {
     let scene = Scene::load(Path::new(scene)).expect("scene loads");
@@ -100,5 +100,108 @@ fn a_different_seed_gives_a_different_specimen() {
     assert_ne!(
         c.summary.flexural_strength_mpa,
         a.summary.flexural_strength_mpa
+    );
+}
+
+/// The scene with `[numerics] solver = "quasi_static"`.
+fn quasi_static(path: &str) -> Scene {
+    let mut scene = Scene::load(Path::new(path)).expect("scene loads");
+    scene.file.numerics.solver = SolverChoice::QuasiStatic;
+    scene
+}
+
+fn run_scene(scene: &Scene, threads: usize) -> MonotonicRun {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| run_monotonic_scene(scene, &mut |_| {}))
+        .expect("run completes")
+}
+
+/// RMS of the load difference of `test` from `reference` on the reference's rising branch
+/// (the test curve interpolated at the reference's deflections), over the reference peak.
+fn rms_to_peak(reference: &MonotonicResult, test: &MonotonicResult) -> f64 {
+    let branch = &test.curve[..=test.peak_index];
+    let at = |x: f64| {
+        let k = branch.partition_point(|c| c.deflection < x).max(1);
+        let (a, b) = (branch[k - 1], branch[k.min(branch.len() - 1)]);
+        let t = if b.deflection > a.deflection {
+            ((x - a.deflection) / (b.deflection - a.deflection)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        a.load + t * (b.load - a.load)
+    };
+    let top = branch.last().map_or(0.0, |c| c.deflection);
+    let diffs: Vec<f64> = reference.curve[..=reference.peak_index]
+        .iter()
+        .filter(|c| c.deflection <= top)
+        .map(|c| at(c.deflection) - c.load)
+        .collect();
+    assert!(diffs.len() > 50, "{} common points", diffs.len());
+    (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64).sqrt() / reference.peak_load
+}
+
+/// The quasi-static monotonic test against the slow explicit one (`reference` preset, a
+/// quarter of the scene's roller speed) on the same packing. Measured: strength −0.6 %,
+/// modulus −0.6 %, curve RMS 0.7 % of the peak.
+#[test]
+fn the_quasi_static_monotonic_test_matches_the_slow_explicit_test_and_ignores_threads() {
+    let path = "tests/data/tiny_monotonic.toml";
+    let reference = run_scene(
+        &Scene::load(Path::new(path))
+            .unwrap()
+            .with_preset(Preset::Reference),
+        1,
+    );
+    let scene = quasi_static(path);
+    let one = run_scene(&scene, 1);
+    let two = run_scene(&scene, 2);
+    let (r, q) = (&reference.summary, &one.summary);
+    assert_eq!(q.solver, "quasi_static");
+    let report = q.quasi_static.as_ref().expect("a static report");
+    assert!(report.solved_steps > 100, "{} steps", report.solved_steps);
+    for (what, a, b) in [
+        ("strength", r.flexural_strength_mpa, q.flexural_strength_mpa),
+        ("modulus", r.flexural_modulus_mpa, q.flexural_modulus_mpa),
+    ] {
+        assert!((b / a - 1.0).abs() < 0.02, "{what}: {b} against {a}");
+    }
+    let rms = rms_to_peak(&reference.result, &one.result);
+    assert!(rms < 0.03, "curve RMS {rms}");
+    let bits = |m: &MonotonicRun| -> Vec<u64> {
+        m.result
+            .curve
+            .iter()
+            .flat_map(|c| [c.deflection.to_bits(), c.load.to_bits()])
+            .collect()
+    };
+    assert_eq!(bits(&one), bits(&two), "1 and 2 threads");
+}
+
+/// Where the static solver hands over to explicit dynamics past the peak, the dynamics start
+/// with the velocities of the static path: the load goes on from the last static state
+/// instead of jumping as a beam set moving from rest does.
+#[test]
+fn a_handover_to_explicit_dynamics_continues_the_curve() {
+    let run = run_scene(&quasi_static("data/scenes/quick_monotonic.toml"), 2);
+    let report = run.summary.quasi_static.as_ref().expect("a static report");
+    let handover = report
+        .handover
+        .expect("the quick beam hands over past the peak");
+    let curve = &run.result.curve;
+    let k = report.solved_steps as usize;
+    assert!(k + 10 < curve.len() && k > run.result.peak_index / 2);
+    let last_static = curve[k - 1].load;
+    assert!((last_static - handover.load_n).abs() < 1e-9 * run.result.peak_load);
+    let jump = curve[k..k + 10]
+        .iter()
+        .map(|c| (c.load - last_static).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        jump < 0.02 * run.result.peak_load,
+        "load moved by {jump} N within ten records of the handover (peak {} N)",
+        run.result.peak_load
     );
 }

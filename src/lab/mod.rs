@@ -17,18 +17,23 @@ pub use cyclic::{
     CycleDriver, CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, JumpLimit, run_cyclic,
 };
 pub use four_point::{Gauges, Rig};
-pub use monotonic::{CurvePoint, MonotonicProgram, MonotonicResult, StopReason, run_monotonic};
+pub use monotonic::{
+    CurvePoint, Handover, MonotonicDriver, MonotonicProgram, MonotonicResult, StaticPath,
+    StopReason, run_monotonic,
+};
 pub use picture::BeamPicture;
 pub use pipeline::{
     CyclicRun, MonotonicRun, run_cyclic_scene, run_grid, run_monotonic_scene, run_sn, ultimate_load,
 };
 pub use reduction::BeamDims;
 pub use snapshot::Snapshot;
-pub use summary::{CyclicSummary, MonotonicSummary, StaticReport};
+pub use summary::{
+    CyclicSummary, HandoverReport, MonotonicStaticReport, MonotonicSummary, StaticReport,
+};
 
 use crate::error::{Error, Result, SimFailure};
-use crate::scene::{Scene, TestSection};
-use crate::solver::{BondLaw, Numerics, Particles, Solver};
+use crate::scene::{Scene, SolverChoice, TestSection};
+use crate::solver::{BondLaw, Numerics, Particles, Solver, StaticSettings};
 use crate::specimen::{SpecimenStats, generate};
 
 /// A specimen installed in the rig, ready to test.
@@ -119,6 +124,7 @@ pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
                 0
             },
             snapshot_last: scene.file.outputs.vtk,
+            driver: monotonic_driver(scene),
         },
         TestSection::Cyclic(t) => MonotonicProgram {
             roller_speed: t.ultimate_roller_speed_mm_s * scene.roller_speed_multiplier() * 1e-3,
@@ -128,6 +134,26 @@ pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
             record_every: scene.file.numerics.record_every,
             snapshot_every: 0,
             snapshot_last: false,
+            driver: monotonic_driver(scene),
         },
+    }
+}
+
+/// The monotonic driver of a monotonic scene, as its `[numerics] solver` chooses. The P_ult
+/// test of a cyclic scene stays explicit: on the full-size beam it takes 88 s explicit and
+/// 233 s quasi-static (`docs/quasi_static.md`).
+fn monotonic_driver(scene: &Scene) -> MonotonicDriver {
+    let n = &scene.file.numerics;
+    match (&scene.file.test, n.solver) {
+        (TestSection::Monotonic(_), SolverChoice::QuasiStatic) => MonotonicDriver::QuasiStatic {
+            settings: StaticSettings {
+                tolerance: n.static_monotonic_tolerance,
+                // Where a few relaxation steps do not settle a step, the explicit hold does.
+                relaxation_steps: 30,
+                max_cutbacks: 2,
+                ..StaticSettings::default()
+            },
+        },
+        _ => MonotonicDriver::Explicit,
     }
 }

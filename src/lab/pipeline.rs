@@ -9,6 +9,7 @@ use super::{
     StaticReport, cracks, run_cyclic, run_monotonic,
 };
 use super::{BeamPicture, Crack, CyclicResult, MonotonicResult, Snapshot};
+use super::{HandoverReport, MonotonicStaticReport};
 use crate::error::{Error, Result};
 use crate::scene::lab_data::SnPoint;
 use crate::scene::{NumericsSection, Scene, SolverChoice, TestSection};
@@ -84,6 +85,29 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         threads: rayon::current_num_threads(),
         wall_s: start.elapsed().as_secs_f64(),
         energy_balance: solver.energy_balance(),
+        solver: if result.static_path.is_some() {
+            "quasi_static"
+        } else {
+            "explicit"
+        },
+        quasi_static: result.static_path.map(|p| MonotonicStaticReport {
+            step_mm: p.step * 1e3,
+            tolerance: scene.file.numerics.static_monotonic_tolerance,
+            solved_steps: p.solved_steps,
+            explicit_holds: p.explicit_holds,
+            explicit_hold_steps: p.explicit_hold_steps,
+            handover: p.handover.map(|h| HandoverReport {
+                deflection_mm: h.deflection * 1e3,
+                load_n: h.load,
+                load_to_peak: if result.peak_load > 0.0 {
+                    h.load / result.peak_load
+                } else {
+                    0.0
+                },
+                reason: h.reason,
+            }),
+            stats: p.stats,
+        }),
     };
     Ok(MonotonicRun {
         parallel_tasks: solver.parallel_tasks(),

@@ -62,6 +62,43 @@ pub struct MonotonicSummary {
     /// Energy balance at the end of the test, if `numerics.energy_balance` asked for it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub energy_balance: Option<EnergyBalance>,
+    /// `explicit` or `quasi_static` (`[numerics] solver`).
+    pub solver: &'static str,
+    /// How the quasi-static driver went (absent for explicit tests).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quasi_static: Option<MonotonicStaticReport>,
+}
+
+/// The quasi-static driver's part of a monotonic `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct MonotonicStaticReport {
+    /// Loading-roller displacement per static step (mm).
+    pub step_mm: f64,
+    /// Residual tolerance (relative to the load).
+    pub tolerance: f64,
+    /// Displacement steps solved as static equilibria.
+    pub solved_steps: u64,
+    /// Steps held by explicit dynamics through a snap before the static solver settled them.
+    pub explicit_holds: u64,
+    /// Explicit time steps of those holds.
+    pub explicit_hold_steps: u64,
+    /// Where the test went on by explicit dynamics to its end: `null` when it stayed static.
+    pub handover: Option<HandoverReport>,
+    /// The static solver's work counters.
+    pub stats: StaticStats,
+}
+
+/// Where a quasi-static monotonic test handed over to explicit dynamics.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct HandoverReport {
+    /// Mid-span deflection at the handover (mm).
+    pub deflection_mm: f64,
+    /// Load at the last static state (N).
+    pub load_n: f64,
+    /// The load at the handover as a fraction of the peak so far.
+    pub load_to_peak: f64,
+    /// What the static solver reported.
+    pub reason: NoEquilibrium,
 }
 
 /// `summary.json` of a cyclic run (units in the names).

@@ -253,8 +253,9 @@ pub struct NumericsSection {
     /// Track the energy balance and report it in `summary.json` (costs a little per step).
     #[serde(default)]
     pub energy_balance: bool,
-    /// How load cycles are solved: `explicit` dynamics (the default) or `quasi_static`
-    /// equilibrium at load steps. Monotonic tests are always explicit.
+    /// How tests are solved: `explicit` dynamics (the default) or `quasi_static` equilibrium
+    /// at load steps (cyclic tests) and displacement steps (monotonic scenes; the P_ult test
+    /// of a cyclic scene stays explicit, which is faster there).
     #[serde(default)]
     pub solver: SolverChoice,
     /// With `solver = "quasi_static"`: load steps on each half of a load cycle.
@@ -264,9 +265,13 @@ pub struct NumericsSection {
     /// this fraction of the load.
     #[serde(default = "default_static_tolerance")]
     pub static_tolerance: f64,
+    /// With `solver = "quasi_static"` in a monotonic scene: equilibrium when the residual
+    /// force norm falls to this fraction of the load.
+    #[serde(default = "default_static_monotonic_tolerance")]
+    pub static_monotonic_tolerance: f64,
 }
 
-/// The solver of a scene's load cycles.
+/// The solver of a scene's tests.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverChoice {
@@ -282,6 +287,9 @@ fn default_static_increments() -> u32 {
 }
 fn default_static_tolerance() -> f64 {
     1e-5
+}
+fn default_static_monotonic_tolerance() -> f64 {
+    1e-3
 }
 
 fn default_dt_factor() -> f64 {
@@ -307,6 +315,7 @@ impl Default for NumericsSection {
             solver: SolverChoice::default(),
             static_increments: default_static_increments(),
             static_tolerance: default_static_tolerance(),
+            static_monotonic_tolerance: default_static_monotonic_tolerance(),
         }
     }
 }

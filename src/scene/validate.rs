@@ -296,5 +296,12 @@ fn numerics(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
         ));
     }
     c.open("numerics", "static_tolerance", n.static_tolerance, 0.0, 0.1)?;
+    c.open(
+        "numerics",
+        "static_monotonic_tolerance",
+        n.static_monotonic_tolerance,
+        0.0,
+        0.1,
+    )?;
     Ok(())
 }
