@@ -285,6 +285,22 @@ fn quasi_static_cycles_give_the_same_bits_on_one_and_two_threads() {
     assert_eq!(bits(&a), bits(&b));
 }
 
+/// Loaded beyond its strength, the quasi-static beam collapses in its first cycle: the
+/// explicit hold of the load step that has no equilibrium watches the deflection run away,
+/// and the run ends with a verdict, not with `no_static_equilibrium`.
+#[test]
+fn an_overloaded_quasi_static_beam_collapses_in_its_first_cycle() {
+    let s = scene(|s| {
+        s.file.numerics.solver = SolverChoice::QuasiStatic;
+        test_mut(s).stress_ratio = 1.2;
+    });
+    let r = run(&s);
+    assert_eq!(r.summary.failure_mode, CyclicEnd::Collapse);
+    assert_eq!(r.summary.cycles_to_failure, 1.0);
+    let qs = r.summary.quasi_static.as_ref().expect("a static report");
+    assert!(qs.explicit_holds >= 1 && qs.no_equilibrium.is_some());
+}
+
 #[test]
 fn the_packed_full_size_beam_finds_its_static_equilibrium_at_a_seating_load() {
     // The full-size packing has strips of equal filler discs under each roller, of which

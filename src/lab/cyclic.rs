@@ -212,6 +212,7 @@ fn static_cycle(
     prog: &CyclicProgram,
     increments: u32,
     hold: &mut Hold,
+    d_first: f64,
 ) -> (CycleMeasure, Option<NoEquilibrium>) {
     let n = increments.max(1);
     let mut m = CycleMeasure {
@@ -228,8 +229,21 @@ fn static_cycle(
         );
     for target in path {
         if let Err(e) = qs.solve(s, Control::Load(target))
-            && let Err(e) = hold.settle(s, qs, target, e)
+            && let Err(e) = {
+                // The deflection beyond which the caller counts a collapse (in the first
+                // cycle, relative to its solved states so far).
+                let reference = if d_first.is_finite() {
+                    d_first
+                } else {
+                    m.d_max
+                };
+                let runaway = prog.collapse_deflection_factor * reference;
+                hold.settle(s, qs, gauges, target, runaway, e)
+            }
         {
+            // The deflection the dynamics reached while holding: a beam loaded beyond its
+            // strength runs away there, which the caller reads as a collapse.
+            m.d_max = m.d_max.max(hold.held_deflection);
             return (m, Some(e));
         }
         let (p, d) = (load(s), gauges.deflection(&s.particles));
@@ -251,14 +265,19 @@ fn static_cycle(
 struct Hold {
     /// Explicit steps of one chunk.
     chunk: u64,
-    /// Chunks before the hold gives up.
+    /// Chunks before the static solver's last resort.
     max_chunks: u32,
+    /// Chunks after the last resort, watching for a runaway deflection, before the hold
+    /// gives up.
+    watch_chunks: u32,
     /// Servo time constant (s) and the load / travel stiffness (N/m).
     tau: f64,
     stiffness: f64,
     /// Counters for the summary.
     holds: u64,
     steps: u64,
+    /// The largest mid-span deflection at the end of a chunk of the last hold (m).
+    held_deflection: f64,
 }
 
 impl Hold {
@@ -267,10 +286,12 @@ impl Hold {
         Self {
             chunk: (per_cycle / 20).max(10),
             max_chunks: 20,
+            watch_chunks: 200,
             tau: prog.period / 20.0,
             stiffness: prog.stiffness_guess,
             holds: 0,
             steps: 0,
+            held_deflection: 0.0,
         }
     }
 
@@ -282,10 +303,13 @@ impl Hold {
         &mut self,
         s: &mut Solver<DamagePlasticFatigue>,
         qs: &mut QuasiStatic<DamagePlasticFatigue>,
+        gauges: &Gauges,
         target: f64,
+        runaway: f64,
         first: NoEquilibrium,
     ) -> std::result::Result<(), NoEquilibrium> {
         self.holds += 1;
+        self.held_deflection = 0.0;
         let main = *qs.settings();
         qs.set_settings(StaticSettings {
             max_cutbacks: 0,
@@ -299,6 +323,7 @@ impl Hold {
                 servo(s, target, 0.0, self.stiffness, self.tau, dt);
             }
             self.steps += self.chunk;
+            self.held_deflection = self.held_deflection.max(gauges.deflection(&s.particles));
             if !s.particles.y.iter().all(|v| v.is_finite()) {
                 break;
             }
@@ -314,6 +339,29 @@ impl Hold {
                 ..main
             });
             outcome = qs.solve(s, Control::Load(target)).map(|_| ());
+        }
+        // Then hold on, up to `watch_chunks` more chunks, until the static solver converges
+        // or the deflection runs away past `runaway` (a collapse under load control).
+        if outcome.is_err() {
+            qs.set_settings(StaticSettings {
+                max_cutbacks: 0,
+                relaxation_steps: 0,
+                ..main
+            });
+            for _ in 0..self.watch_chunks {
+                if self.held_deflection > runaway || !s.particles.y.iter().all(|v| v.is_finite()) {
+                    break;
+                }
+                for _ in 0..self.chunk {
+                    servo(s, target, 0.0, self.stiffness, self.tau, dt);
+                }
+                self.steps += self.chunk;
+                self.held_deflection = self.held_deflection.max(gauges.deflection(&s.particles));
+                if qs.solve(s, Control::Load(target)).is_ok() {
+                    outcome = Ok(());
+                    break;
+                }
+            }
         }
         qs.set_settings(main);
         outcome
@@ -419,7 +467,7 @@ pub fn run_cyclic(
     loop {
         let (m, failed) = match (&mut qs, prog.driver) {
             (Some(qs), CycleDriver::QuasiStatic { increments, .. }) => {
-                static_cycle(s, qs, gauges, prog, increments, &mut hold)
+                static_cycle(s, qs, gauges, prog, increments, &mut hold, d_first)
             }
             _ => (
                 explicit_cycle(s, gauges, prog, steps_per_cycle, &mut sv)?,
@@ -464,8 +512,8 @@ pub fn run_cyclic(
         // the servo (or the static solver) no longer reaching 90 % of the peak load.
         let runaway = d_max > prog.collapse_deflection_factor * d_first;
         // A lost static equilibrium counts as a collapse only once the deflection has run
-        // away: before that, the static solver cannot tell a collapse from a local snap it
-        // did not resolve, and gives no verdict.
+        // away (the explicit hold watches for that): before that, the static solver cannot
+        // tell a collapse from a local snap it did not resolve, and gives no verdict.
         if let Some(e) = failed
             && !runaway
             && modulus_drop.is_none()
