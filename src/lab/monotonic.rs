@@ -131,13 +131,14 @@ pub struct MonotonicResult {
 /// Under [`MonotonicDriver::QuasiStatic`] the loading rollers move down in equal steps, each
 /// solved as static equilibrium and recorded; a step is the travel of the explicit test
 /// between two records (roller speed × time step × `record_every`), so both drivers record
-/// the curve at the same roller positions. A step the static solver cannot settle (a snap: bonds
-/// softening faster than the rollers unload them) is held by explicit dynamics with the
-/// rollers still at the step's position, in chunks of the time the explicit test would take
-/// over that step, the static solver trying again after each chunk; the damped dynamics take
-/// the physical path through the snap. Where even that finds no equilibrium (a snap-back of
-/// the whole beam), the test goes on by explicit dynamics from the held state to its end, and
-/// the result says where ([`StaticPath::handover`]).
+/// the curve at the same roller positions. Before the peak, a step the static solver cannot
+/// settle (a local snap: bonds softening faster than the rollers unload them) is held by
+/// explicit dynamics with the rollers at the step's position, in chunks of the time the
+/// explicit test takes over one step, the static solver trying again after each chunk; the
+/// damped dynamics take the physical path through the snap. Past the peak (the load below
+/// the peak so far), or where the hold finds no equilibrium either, the test goes on by
+/// explicit dynamics to its end, the discs starting with the velocities of the static path,
+/// and the result says where ([`StaticPath::handover`]).
 pub fn run_monotonic<L: BondLaw>(
     s: &mut Solver<L>,
     rig: &Rig,
@@ -459,7 +460,7 @@ struct DisplacementHold {
     /// Explicit steps of one chunk: the steps the explicit test takes over one displacement
     /// step at its roller speed (at least 20).
     chunk: u64,
-    /// Chunks before the hold gives up.
+    /// Chunks before the static solver's last resort.
     max_chunks: u32,
     holds: u64,
     steps: u64,
