@@ -7,13 +7,10 @@ use cemdem::lab::{MonotonicRun, run_monotonic_scene};
 use cemdem::scene::{Preset, Scene, SolverChoice};
 
 fn run(scene: &str, threads: usize) -> MonotonicRun {
-    let scene = Scene::load(Path::new(scene)).expect("scene loads");
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| run_monotonic_scene(&scene, &mut |_| {}))
-        .expect("run completes")
+    run_scene(
+        &Scene::load(Path::new(scene)).expect("scene loads"),
+        threads,
+    )
 }
 
 /// Tangent stiffness dP/dδ by least squares over the points with load in [lo, hi] × peak on

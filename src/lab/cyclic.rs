@@ -26,6 +26,7 @@ use serde::Serialize;
 
 use super::four_point::{Gauges, LOADING_ROLLERS, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
+use super::hold::hold_and_retry;
 pub use super::jump::JumpLimit;
 use super::jump::{JumpCaps, JumpPolicy, JumpState};
 use crate::error::{Error, Result, SimFailure};
@@ -309,61 +310,35 @@ impl Hold {
         first: NoEquilibrium,
     ) -> std::result::Result<(), NoEquilibrium> {
         self.holds += 1;
-        self.held_deflection = 0.0;
-        let main = *qs.settings();
-        qs.set_settings(StaticSettings {
-            max_cutbacks: 0,
-            relaxation_steps: 0,
-            ..main
-        });
         let dt = s.numerics.dt;
-        let mut outcome = Err(first);
-        for _ in 0..self.max_chunks {
-            for _ in 0..self.chunk {
-                servo(s, target, 0.0, self.stiffness, self.tau, dt);
+        let control = Control::Load(target);
+        let (chunk, stiffness, tau) = (self.chunk, self.stiffness, self.tau);
+        // The deflection is read by the watch while the chunk runner updates it.
+        let (steps, held) = (std::cell::Cell::new(0u64), std::cell::Cell::new(0.0f64));
+        let run = |s: &mut Solver<DamagePlasticFatigue>| {
+            for _ in 0..chunk {
+                servo(s, target, 0.0, stiffness, tau, dt);
             }
-            self.steps += self.chunk;
-            self.held_deflection = self.held_deflection.max(gauges.deflection(&s.particles));
-            if !s.particles.y.iter().all(|v| v.is_finite()) {
-                break;
-            }
-            if qs.solve(s, Control::Load(target)).is_ok() {
-                outcome = Ok(());
-                break;
-            }
-        }
-        // Last resort, from the held state: the static solver with its full relaxation.
-        if outcome.is_err() && s.particles.y.iter().all(|v| v.is_finite()) {
-            qs.set_settings(StaticSettings {
-                relaxation_steps: StaticSettings::default().relaxation_steps,
-                ..main
-            });
-            outcome = qs.solve(s, Control::Load(target)).map(|_| ());
-        }
+            steps.set(steps.get() + chunk);
+            held.set(held.get().max(gauges.deflection(&s.particles)));
+        };
+        let mut outcome = hold_and_retry(s, qs, control, self.max_chunks, true, first, &mut |s| {
+            run(s);
+            true
+        });
         // Then hold on, up to `watch_chunks` more chunks, until the static solver converges
         // or the deflection runs away past `runaway` (a collapse under load control).
-        if outcome.is_err() {
-            qs.set_settings(StaticSettings {
-                max_cutbacks: 0,
-                relaxation_steps: 0,
-                ..main
+        if let Err(e) = outcome {
+            outcome = hold_and_retry(s, qs, control, self.watch_chunks, false, e, &mut |s| {
+                if held.get() > runaway || !s.particles.y.iter().all(|v| v.is_finite()) {
+                    return false;
+                }
+                run(s);
+                true
             });
-            for _ in 0..self.watch_chunks {
-                if self.held_deflection > runaway || !s.particles.y.iter().all(|v| v.is_finite()) {
-                    break;
-                }
-                for _ in 0..self.chunk {
-                    servo(s, target, 0.0, self.stiffness, self.tau, dt);
-                }
-                self.steps += self.chunk;
-                self.held_deflection = self.held_deflection.max(gauges.deflection(&s.particles));
-                if qs.solve(s, Control::Load(target)).is_ok() {
-                    outcome = Ok(());
-                    break;
-                }
-            }
         }
-        qs.set_settings(main);
+        self.steps += steps.get();
+        self.held_deflection = held.get();
         outcome
     }
 }

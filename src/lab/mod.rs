@@ -4,6 +4,7 @@ pub mod cracks;
 pub mod cyclic;
 pub mod four_point;
 pub mod guard;
+mod hold;
 pub mod jump;
 pub mod monotonic;
 pub mod picture;

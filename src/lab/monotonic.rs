@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::four_point::{Gauges, LOADING_ROLLERS, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
+use super::hold::hold_and_retry;
 use super::reduction::chord_stiffness;
 use crate::error::{Error, Result, SimFailure};
 use crate::solver::{
@@ -490,43 +491,33 @@ impl DisplacementHold {
         first: NoEquilibrium,
     ) -> std::result::Result<(), NoEquilibrium> {
         self.holds += 1;
-        let main = *qs.settings();
-        qs.set_settings(StaticSettings {
-            max_cutbacks: 0,
-            relaxation_steps: 0,
-            ..main
-        });
         let dt = s.numerics.dt;
-        let roller = LOADING_ROLLERS[0];
-        let mut outcome = Err(first);
-        for c in 0..self.max_chunks {
-            for i in 0..self.chunk {
-                let vy = if c == 0 {
-                    (target - s.rollers[roller].y) / ((self.chunk - i) as f64 * dt)
-                } else {
-                    0.0
-                };
-                drive_loading_rollers(s, vy);
-                s.step();
-            }
-            drive_loading_rollers(s, 0.0);
-            self.steps += self.chunk;
-            if !s.particles.y.iter().all(|v| v.is_finite()) {
-                break;
-            }
-            if qs.solve(s, Control::Displacement(0.0)).is_ok() {
-                outcome = Ok(());
-                break;
-            }
-        }
-        if outcome.is_err() && s.particles.y.iter().all(|v| v.is_finite()) {
-            qs.set_settings(StaticSettings {
-                relaxation_steps: StaticSettings::default().relaxation_steps,
-                ..main
-            });
-            outcome = qs.solve(s, Control::Displacement(0.0)).map(|_| ());
-        }
-        qs.set_settings(main);
+        let (chunk, roller) = (self.chunk, LOADING_ROLLERS[0]);
+        let (mut steps, mut first_chunk) = (0u64, true);
+        let outcome = hold_and_retry(
+            s,
+            qs,
+            Control::Displacement(0.0),
+            self.max_chunks,
+            true,
+            first,
+            &mut |s| {
+                for i in 0..chunk {
+                    let vy = if first_chunk {
+                        (target - s.rollers[roller].y) / ((chunk - i) as f64 * dt)
+                    } else {
+                        0.0
+                    };
+                    drive_loading_rollers(s, vy);
+                    s.step();
+                }
+                drive_loading_rollers(s, 0.0);
+                first_chunk = false;
+                steps += chunk;
+                true
+            },
+        );
+        self.steps += steps;
         outcome
     }
 }

@@ -143,6 +143,7 @@ fn tangent_is_the_derivative_of_the_residual_on_an_elastic_lattice() {
     let k = sys.pattern.dense(&sys.values);
     let h = 1e-10;
     let mut worst: f64 = 0.0;
+    let mut worst_at = String::new();
     for a in 0..dofs {
         let scale = if a < 3 * n && a % 3 == 2 { h / R } else { h };
         driver.du.fill(0.0);
@@ -156,13 +157,16 @@ fn tangent_is_the_derivative_of_the_residual_on_an_elastic_lattice() {
             // Relative to the entry's scale sqrt(K_aa K_bb), so rotational and
             // translational entries count alike.
             let err = (fd - k[b][a]).abs() / (k[a][a] * k[b][b]).abs().sqrt();
-            if err > 1e-4 {
-                println!("dof {b} by {a}: fd {fd:e}, tangent {:e}", k[b][a]);
+            if err > worst {
+                worst_at = format!("dof {b} by {a}: fd {fd:e}, tangent {:e}", k[b][a]);
             }
             worst = worst.max(err);
         }
     }
-    assert!(worst < 1e-4, "worst relative tangent error {worst:e}");
+    assert!(
+        worst < 1e-4,
+        "worst relative tangent error {worst:e} at {worst_at}"
+    );
 }
 
 #[test]
@@ -188,14 +192,19 @@ fn modified_newton_converges_on_an_elastic_lattice_beam() {
         .expect("elastic load");
     let h = driver.residual_history().to_vec();
     let ratios: Vec<f64> = h.windows(2).map(|w| w[1] / w[0]).collect();
-    println!("residual history {h:?}, ratios {ratios:?}");
     // The secant tangent is exact for the linear springs; what it leaves out is second
     // order in the increment (the pair axis turning under the increment, which the
     // incremental shear measure sees), so convergence is linear with a small rate:
     // measured 3e-3 per iteration here, far below the refactor threshold.
     assert!(eq.iterations <= 5, "{eq:?}");
-    assert!(ratios.len() >= 3, "{ratios:?}");
-    assert!(ratios.iter().all(|&q| q < 1e-2), "{ratios:?}");
+    assert!(
+        ratios.len() >= 3,
+        "residual history {h:?}, ratios {ratios:?}"
+    );
+    assert!(
+        ratios.iter().all(|&q| q < 1e-2),
+        "residual history {h:?}, ratios {ratios:?}"
+    );
     assert!((driver.driven_load(&s) - 20.0).abs() <= 1e-6 * 20.0);
     assert!(s.bonds.iter().all(|b| b.state.damage == 0.0));
     // A second, equal load step reuses the factor: no new factorisation.
@@ -237,9 +246,11 @@ fn quasi_static_matches_a_relaxed_explicit_run() {
     }
     let p_explicit = ex.rollers[2].reaction_y + ex.rollers[3].reaction_y;
     let rel = (p_static - p_explicit).abs() / p_explicit.abs();
-    println!("load at the travel: static {p_static} N, explicit {p_explicit} N ({rel:e})");
     assert!(p_static > 0.0);
-    assert!(rel < 1e-3, "static {p_static} explicit {p_explicit}");
+    assert!(
+        rel < 1e-3,
+        "load at the travel: static {p_static} N, explicit {p_explicit} N ({rel:e})"
+    );
     let rel_y = (qs.particles.y[cols / 2] - ex.particles.y[cols / 2]).abs()
         / (qs.particles.y[cols / 2] - qs.particles.y0[cols / 2]).abs();
     assert!(rel_y < 1e-2, "{rel_y}");
@@ -256,7 +267,6 @@ fn collapse_under_load_control_is_classified() {
     let out = driver.solve(&mut s, Control::Load(1e6));
     // Either class is a collapse: the iterations stall, or the broken lattice becomes a
     // mechanism whose tangent has no Cholesky factor.
-    println!("collapse classified as {out:?}");
     assert!(
         matches!(
             out,
