@@ -95,6 +95,10 @@ pub struct CycleRecord {
     /// What set that jump (absent in records written before it was kept: `none`).
     #[serde(default)]
     pub limit: JumpLimit,
+    /// Solver steps at the end of the cycle, before its jump (absent in older records: 0);
+    /// it dates the cracks of [`crate::lab::stages`].
+    #[serde(default)]
+    pub step: u64,
 }
 
 /// How a cyclic test ended.
@@ -473,6 +477,7 @@ pub fn run_cyclic(
             peak_load: p_peak,
             jump,
             limit,
+            step: s.step_count,
         });
         n += jump;
         progress((n.max(1.0).ln() / prog.max_cycles.max(2.0).ln()).clamp(0.0, 1.0));

@@ -11,6 +11,7 @@ pub mod picture;
 pub mod pipeline;
 pub mod reduction;
 pub mod snapshot;
+pub mod stages;
 pub mod summary;
 
 pub use cracks::{Crack, CrackMode, cracks};
@@ -28,6 +29,7 @@ pub use pipeline::{
 };
 pub use reduction::BeamDims;
 pub use snapshot::Snapshot;
+pub use stages::{CrackRecord, CrackState, FatigueBehaviour, StageFit};
 pub use summary::{
     CyclicSummary, HandoverReport, MonotonicStaticReport, MonotonicSummary, StaticReport,
 };

@@ -8,7 +8,7 @@ use super::{
     self as lab, CycleDriver, CyclicEnd, CyclicProgram, CyclicSummary, MonotonicSummary, Prepared,
     StaticReport, cracks, run_cyclic, run_monotonic,
 };
-use super::{BeamPicture, Crack, CyclicResult, MonotonicResult, Snapshot};
+use super::{BeamPicture, Crack, CrackRecord, CyclicResult, MonotonicResult, Snapshot};
 use super::{HandoverReport, MonotonicStaticReport};
 use crate::error::{Error, Result};
 use crate::scene::lab_data::SnPoint;
@@ -179,6 +179,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         paris_c: if fs.enabled { fs.paris_c } else { 0.0 },
         paris_m: fs.paris_m,
         omega: fs.omega,
+        form: fs.form(),
     };
     let Prepared {
         mut solver,
@@ -215,6 +216,13 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         .outputs
         .cracks_svg
         .then(|| BeamPicture::of(&solver, &rig, cracks(&solver)));
+    let behaviour = super::stages::behaviour(
+        &result.cycles,
+        result.initial_modulus,
+        result.cycles_to_failure,
+        result.end != CyclicEnd::Runout,
+        &CrackRecord::of(&solver, &rig),
+    );
     let summary = CyclicSummary {
         scene: scene.path.display().to_string(),
         seed: scene.file.specimen.seed,
@@ -250,6 +258,8 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
             CycleDriver::Explicit => "explicit",
             CycleDriver::QuasiStatic { .. } => "quasi_static",
         },
+        fatigue_form: fatigue.form,
+        behaviour,
         quasi_static: match (prog.driver, result.static_stats) {
             (
                 CycleDriver::QuasiStatic {

@@ -157,6 +157,10 @@ pub struct CyclicSummary {
     pub threads: usize,
     /// The solver of the load cycles: `explicit` or `quasi_static`.
     pub solver: &'static str,
+    /// The model form of the fatigue law.
+    pub fatigue_form: crate::solver::FatigueForm,
+    /// The seed's fatigue behaviours measured on this test: failure, stages, cracks.
+    pub behaviour: super::FatigueBehaviour,
     /// Settings and work of the quasi-static solver, when it solved the cycles.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub quasi_static: Option<StaticReport>,

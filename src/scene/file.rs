@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::preset::Preset;
+use crate::solver::{FatigueCriterion, FatigueDisplacement, FatigueForm, StressIntensity};
 
 /// The specimen section.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -190,6 +191,36 @@ pub struct FatigueSection {
     pub paris_m: f64,
     /// Fatigue criterion ω.
     pub omega: f64,
+    /// How the stress-intensity range is formed: `nominal`, `effective` (ligament stress) or
+    /// `crack_length` (docs/fatigue_law.md).
+    #[serde(default)]
+    pub stress_intensity: StressIntensity,
+    /// What fatigue damage does to a bond's displacements: `flow`, `damage_only` or
+    /// `force_preserving`.
+    #[serde(default)]
+    pub displacement: FatigueDisplacement,
+    /// Where the fatigue criterion lies: `fixed` (r ≥ ω) or `evolving` (r ≥ ω (1 − D_f)).
+    #[serde(default)]
+    pub criterion: FatigueCriterion,
+    /// Initial crack length as a fraction of the bond width, for `crack_length` (0–1).
+    #[serde(default = "default_initial_crack")]
+    pub initial_crack: f64,
+}
+
+fn default_initial_crack() -> f64 {
+    FatigueForm::default().initial_crack
+}
+
+impl FatigueSection {
+    /// The model form of the fatigue law this section selects.
+    pub fn form(&self) -> FatigueForm {
+        FatigueForm {
+            stress_intensity: self.stress_intensity,
+            displacement: self.displacement,
+            criterion: self.criterion,
+            initial_crack: self.initial_crack,
+        }
+    }
 }
 
 /// The test section, tagged by `kind`.

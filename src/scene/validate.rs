@@ -252,6 +252,7 @@ fn test(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
                     c.from("fatigue", "paris_c", fs.paris_c, 0.0, inf)?;
                     c.open("fatigue", "paris_m", fs.paris_m, 0.0, inf)?;
                     c.open("fatigue", "omega", fs.omega, 0.0, 1.0)?;
+                    c.open("fatigue", "initial_crack", fs.initial_crack, 0.0, 1.0)?;
                 }
             }
         }

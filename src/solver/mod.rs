@@ -36,7 +36,10 @@ pub fn model_revision_tag() -> String {
 }
 
 pub use bonds::{Bond, BondStatus};
-pub use fatigue::{CycleRate, DamagePlasticFatigue, FatigueParams, FatigueState};
+pub use fatigue::{
+    CycleRate, DamagePlasticFatigue, FatigueCriterion, FatigueDisplacement, FatigueForm,
+    FatigueParams, FatigueState, StressIntensity,
+};
 pub use law::{BondLaw, DamagePlastic};
 pub use material::CohesiveParams;
 pub use particles::Particles;

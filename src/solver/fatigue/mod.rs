@@ -10,6 +10,10 @@ use super::cohesive::{BondState, Stress, update_bond};
 use super::law::BondLaw;
 use super::material::CohesiveParams;
 
+mod form;
+
+pub use form::{FatigueCriterion, FatigueDisplacement, FatigueForm, StressIntensity};
+
 /// Paris-law and fatigue-criterion parameters (contact_model.md §5.2–5.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FatigueParams {
@@ -17,8 +21,11 @@ pub struct FatigueParams {
     pub paris_c: f64,
     /// Paris exponent m.
     pub paris_m: f64,
-    /// Fatigue criterion ω: fatigue damage only in cycles whose peak loading level r ≥ ω.
+    /// Fatigue criterion ω: fatigue damage only in cycles whose peak loading level r ≥ ω
+    /// (or ω (1 − D_f) with [`FatigueCriterion::Evolving`]).
     pub omega: f64,
+    /// The model form: ΔK, fatigue displacement and criterion.
+    pub form: FatigueForm,
 }
 
 impl FatigueParams {
@@ -28,6 +35,7 @@ impl FatigueParams {
             paris_c: 1.8e-11,
             paris_m: 1.2,
             omega: 0.84,
+            form: FatigueForm::default(),
         }
     }
 }
@@ -174,12 +182,16 @@ impl BondLaw for DamagePlasticFatigue {
 pub struct CycleRate {
     /// Paris rate dD_f/dN of the finished cycle (0 if it was not a fatigue cycle).
     pub rate: f64,
+    /// The nominal Paris rate ρ₀ = C (Δσ_eq √(π d))^m / d of that cycle, which the ΔK form
+    /// scales to `rate` (0 if it was not a fatigue cycle).
+    pub nominal_rate: f64,
     /// Damage added by plasticity in the finished cycle, if it yielded (ratcheting; a jump
     /// extrapolates it).
     pub plastic_rate: f64,
     /// Largest number of cycles this bond can jump before its own fatigue damage would take
     /// it to its yield surface at a constant nominal stress, (1 − D_f)(1 − r_max)/ρ (infinite
-    /// if it is not tiring).
+    /// if it is not tiring, or with [`FatigueDisplacement::DamageOnly`], under which a bond
+    /// held at its displacement keeps its loading level).
     pub cycles_to_yield: f64,
     /// The same from the measured rise ṙ per cycle of its peak loading level since the previous
     /// explicit cycle, (1 − r_max)/ṙ, which includes the load that tiring neighbours shed onto
@@ -195,6 +207,7 @@ impl CycleRate {
     pub fn none() -> Self {
         Self {
             rate: 0.0,
+            nominal_rate: 0.0,
             plastic_rate: 0.0,
             cycles_to_yield: f64::INFINITY,
             cycles_to_yield_trend: f64::INFINITY,
@@ -204,9 +217,25 @@ impl CycleRate {
 }
 
 impl DamagePlasticFatigue {
+    /// Nominal Paris rate ρ₀ = C (Δσ_eq √(π d))^m / d of a finished cycle for a bond of
+    /// fatigue length `d` (m), with `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`.
+    #[inline]
+    fn nominal_rate(&self, f: &FatigueState, d: f64) -> f64 {
+        let range = f.seq_max - f.seq_min.max(0.0);
+        let dk = range * (std::f64::consts::PI * d).sqrt();
+        self.fatigue.paris_c * dk.powf(self.fatigue.paris_m) / d
+    }
+
+    /// 1 − D_s, the intact fraction left by static damage alone (1 − D = (1 − D_s)(1 − D_f)).
+    #[inline]
+    fn intact_static(st: &BondState, f: &FatigueState) -> f64 {
+        ((1.0 - st.damage) / (1.0 - f.fatigue_damage)).min(1.0)
+    }
+
     /// Paris rate of a finished cycle for a bond of fatigue length `d` (m), or 0 if the cycle
     /// was plastic (shift factor 0) or below the fatigue criterion:
-    /// `dD_f/dN = C (ΔK)^m / d`, `ΔK = Δσ_eq sqrt(π d)`, `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`.
+    /// `dD_f/dN = C (ΔK)^m / d`, with ΔK formed as [`FatigueForm::stress_intensity`] says
+    /// (nominally `ΔK = Δσ_eq sqrt(π d)`, `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`).
     pub fn cycle_rate(&self, st: &BondState, f: &FatigueState, d: f64) -> CycleRate {
         if f.yielded {
             let d_start = 1.0 - (-f.start[0]).exp();
@@ -215,13 +244,21 @@ impl DamagePlasticFatigue {
                 ..CycleRate::none()
             };
         }
-        if f.r_max < self.fatigue.omega || f.r_max >= 1.0 {
+        let form = &self.fatigue.form;
+        if f.r_max < form.threshold(self.fatigue.omega, f.fatigue_damage) || f.r_max >= 1.0 {
             return CycleRate::none();
         }
-        let range = f.seq_max - f.seq_min.max(0.0);
-        let dk = range * (std::f64::consts::PI * d).sqrt();
-        let rate = self.fatigue.paris_c * dk.powf(self.fatigue.paris_m) / d;
-        let own = if rate > 0.0 {
+        let rho0 = self.nominal_rate(f, d);
+        let rate = rho0
+            * form.rate_factor(
+                self.fatigue.paris_m,
+                f.fatigue_damage,
+                Self::intact_static(st, f),
+            );
+        // At constant nominal stress the level rises as r_max (1 − D_f,0)/(1 − D_f). Without
+        // a fatigue displacement a bond held at its displacement keeps its level, so only the
+        // trend (load shed onto it) can take it to yield.
+        let own = if rate > 0.0 && form.displacement != FatigueDisplacement::DamageOnly {
             (1.0 - f.fatigue_damage) * (1.0 - f.r_max) / rate
         } else {
             f64::INFINITY
@@ -233,6 +270,7 @@ impl DamagePlasticFatigue {
         let to_omega = self.cycles_to_omega(f);
         CycleRate {
             rate,
+            nominal_rate: rho0,
             plastic_rate: 0.0,
             cycles_to_yield: own,
             cycles_to_yield_trend: trend,
@@ -244,7 +282,13 @@ impl DamagePlasticFatigue {
     /// previous explicit cycle, reaches ω (at least 1; infinite if the level does not fall).
     fn cycles_to_omega(&self, f: &FatigueState) -> f64 {
         match level_slope(f) {
-            Some(slope) if slope < 0.0 => ((f.r_max - self.fatigue.omega) / -slope).max(1.0),
+            Some(slope) if slope < 0.0 => {
+                let omega = self
+                    .fatigue
+                    .form
+                    .threshold(self.fatigue.omega, f.fatigue_damage);
+                ((f.r_max - omega) / -slope).max(1.0)
+            }
             _ => f64::INFINITY,
         }
     }
@@ -304,7 +348,7 @@ impl DamagePlasticFatigue {
             st.damage = 1.0 - (-st.kappa).exp();
         } else if c.rate > 0.0 && cycles > 0.0 {
             let tiring = cycles.min(c.cycles_to_omega);
-            exhausted = self.paris_increment(kn, st, f, c.rate, tiring);
+            exhausted = self.paris_increment(kn, st, f, c.nominal_rate, tiring);
         }
         f.previous_ratchet = (ratchet, cycles);
         f.previous_level = (f.r_max, cycles);
@@ -312,28 +356,36 @@ impl DamagePlasticFatigue {
         exhausted
     }
 
-    /// `cycles` Paris increments at `rate`, converted to fatigue displacement along the flow
-    /// direction at the cycle's peak (see [`Self::apply_cycles`]). Returns true if D_f
-    /// reached 1.
+    /// `cycles` Paris increments at the nominal rate `rho0`, integrated in closed form for the
+    /// ΔK form ([`FatigueForm::integrate`]), converted to damage κ and to the fatigue
+    /// displacement of the form ([`FatigueForm::displacement`]) at the cycle's peak (see
+    /// [`Self::apply_cycles`]). Returns true if D_f reached 1.
     fn paris_increment(
         &self,
         kn: f64,
         st: &mut BondState,
         f: &mut FatigueState,
-        rate: f64,
+        rho0: f64,
         cycles: f64,
     ) -> bool {
         let mut exhausted = false;
         let p = &self.params;
+        let form = &self.fatigue.form;
         let old = f.fatigue_damage;
-        let mut new = old + rate * cycles;
+        let mut new = form.integrate(
+            self.fatigue.paris_m,
+            rho0,
+            old,
+            Self::intact_static(st, f),
+            cycles,
+        );
         if new >= 1.0 - 1e-12 {
             new = 1.0 - 1e-12;
             exhausted = true;
         }
         let dkappa = ((1.0 - old) / (1.0 - new)).ln();
         // Flow direction at the cycle's peak, in effective stresses (as in the return map).
-        let (_, tau) = f.peak;
+        let (sigma, tau) = f.peak;
         let tau_eff = tau / (1.0 - st.damage);
         let m_tau = tau_eff / (tau_eff * tau_eff + p.a0 * p.a0).sqrt();
         let norm = (p.tan_dilation * p.tan_dilation + m_tau * m_tau).sqrt();
@@ -342,11 +394,8 @@ impl DamagePlasticFatigue {
         let dlambda = dkappa / (c_n + mt.abs() / p.softening_shear);
         // Elastic opening at the cycle's peak (before this increment's damage).
         let k_sec = (1.0 - st.damage) * kn;
-        let (sigma, _) = f.peak;
-        let open_n = (sigma / k_sec).max(0.0);
-        let open_s = (tau / (k_sec / p.stiffness_ratio)).abs();
-        let du_n = (dlambda * ms).clamp(-open_n, open_n);
-        let du_s = (dlambda * mt).clamp(-open_s, open_s);
+        let open = (sigma / k_sec, tau / (k_sec / p.stiffness_ratio));
+        let (du_n, du_s) = form.displacement(dkappa, (ms, mt), dlambda, open);
         st.plastic_normal += du_n;
         st.plastic_shear += du_s;
         st.kappa += dkappa;
@@ -360,195 +409,4 @@ impl DamagePlasticFatigue {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const KN: f64 = 1.55e11;
-    const D: f64 = 5e-3; // fatigue length 2 R̄ of a 5 mm-radius bond
-
-    fn law() -> DamagePlasticFatigue {
-        DamagePlasticFatigue {
-            params: CohesiveParams::seed_paper(),
-            fatigue: FatigueParams::seed_paper(),
-        }
-    }
-
-    /// One stress-controlled cycle 0 → σ_max → 0 in pure tension; returns the end-of-cycle
-    /// rate (the extremes are left in `f`).
-    fn tension_cycle(
-        l: &DamagePlasticFatigue,
-        st: &mut BondState,
-        f: &mut FatigueState,
-        sigma_max: f64,
-    ) -> CycleRate {
-        for k in 0..=20 {
-            let s = sigma_max * (std::f64::consts::PI * k as f64 / 20.0).sin().powi(2);
-            let u = st.plastic_normal + s / ((1.0 - st.damage) * KN);
-            l.update(KN, u, 0.0, st, f);
-        }
-        l.cycle_rate(st, f, D)
-    }
-
-    #[test]
-    fn loading_level_closed_forms() {
-        let p = CohesiveParams::seed_paper();
-        assert!((loading_level(&p, 0.5 * p.tensile_strength, 0.0) - 0.5).abs() < 1e-12);
-        let tau0 = p.shear_strength_at_zero_normal();
-        assert!((loading_level(&p, 0.0, 0.7 * tau0) - 0.7).abs() < 1e-12);
-        assert_eq!(loading_level(&p, -1e5, 0.0), 0.0);
-        // r = 1 exactly on the yield surface.
-        let (s, t) = (
-            -20e3,
-            ((p.cohesion + 20e3 * p.tan_friction).powi(2) - p.a0 * p.a0).sqrt(),
-        );
-        assert!((loading_level(&p, s, t) - 1.0).abs() < 1e-9);
-    }
-
-    /// F1: constant nominal stress cycles; the bond yields after exactly
-    /// ceil((1 − r0)/ρ) fatigue cycles, ρ = C (r0 σt0 sqrt(π d))^m / d.
-    #[test]
-    fn f1_paris_life_of_one_contact() {
-        let l = law();
-        for r0 in [0.86, 0.9, 0.95] {
-            let sigma = r0 * l.params.tensile_strength;
-            let rho = l.fatigue.paris_c
-                * (sigma * (std::f64::consts::PI * D).sqrt()).powf(l.fatigue.paris_m)
-                / D;
-            let expected = ((1.0 - r0) / rho).ceil() as u64;
-            let (mut st, mut f) = (BondState::default(), FatigueState::default());
-            let mut n = 0u64;
-            loop {
-                let c = tension_cycle(&l, &mut st, &mut f, sigma);
-                if f.yielded {
-                    break;
-                }
-                assert!(
-                    (c.rate / rho - 1.0).abs() < 1e-9,
-                    "rate {} vs {rho}",
-                    c.rate
-                );
-                l.apply_cycles(KN, &mut st, &mut f, &c, 1.0);
-                // Damage composition: no static damage before yield, so D = D_f.
-                assert!((st.damage - f.fatigue_damage).abs() < 1e-9);
-                n += 1;
-                assert!(n < 10 * expected, "never yielded");
-            }
-            assert_eq!(n, expected, "r0 = {r0}");
-        }
-    }
-
-    /// A bond whose peak level fell from 0.90 to 0.86 over a 10-cycle jump (−0.004 per cycle)
-    /// reaches ω = 0.84 after 5 more cycles: a 100-cycle jump gives it 5 Paris increments.
-    #[test]
-    fn a_falling_loading_level_stops_tiring_at_the_fatigue_criterion() {
-        let l = law();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        f.previous_level = (0.90, 10.0);
-        let c = tension_cycle(&l, &mut st, &mut f, 0.86 * l.params.tensile_strength);
-        assert!((f.r_max - 0.86).abs() < 1e-12);
-        assert!(c.rate > 0.0);
-        // The jump cap that ends a jump where the level reaches ω.
-        assert!(
-            (c.cycles_to_omega - 5.0).abs() < 1e-9,
-            "{}",
-            c.cycles_to_omega
-        );
-        l.apply_cycles(KN, &mut st, &mut f, &c, 100.0);
-        assert!((f.fatigue_damage / (5.0 * c.rate) - 1.0).abs() < 1e-9);
-        assert_eq!(f.previous_level, (0.86, 100.0));
-        // Without a falling level the whole jump tires the bond.
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        let c = tension_cycle(&l, &mut st, &mut f, 0.86 * l.params.tensile_strength);
-        assert_eq!(c.cycles_to_omega, f64::INFINITY);
-        l.apply_cycles(KN, &mut st, &mut f, &c, 100.0);
-        assert!((f.fatigue_damage / (100.0 * c.rate) - 1.0).abs() < 1e-9);
-    }
-
-    /// A bond whose peak level rose from 0.80 to 0.90 over 10 cycles (load shed onto it) may
-    /// jump only the 10 cycles that take it to its yield surface, far fewer than its own
-    /// fatigue damage would allow.
-    #[test]
-    fn a_rising_loading_level_caps_the_jump_before_the_yield_surface() {
-        let l = law();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
-        let own = c.cycles_to_yield;
-        assert!(own > 100.0, "{own}");
-        f.previous_level = (0.80, 10.0);
-        let c = l.cycle_rate(&st, &f, D);
-        assert!((c.cycles_to_yield - own).abs() < 1e-9 * own);
-        assert!(
-            (c.cycles_to_yield_trend - 10.0).abs() < 1e-9,
-            "{}",
-            c.cycles_to_yield_trend
-        );
-    }
-
-    #[test]
-    fn below_the_fatigue_criterion_nothing_tires() {
-        let l = law();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        for _ in 0..1000 {
-            let c = tension_cycle(&l, &mut st, &mut f, 0.83 * l.params.tensile_strength);
-            assert_eq!(c.rate, 0.0);
-            l.apply_cycles(KN, &mut st, &mut f, &c, 1.0);
-        }
-        assert_eq!(st.damage, 0.0);
-        assert_eq!(f.fatigue_damage, 0.0);
-    }
-
-    #[test]
-    fn a_plastic_cycle_gets_no_fatigue_increment() {
-        let l = law();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        // Drive beyond the tensile strength in displacement: the return mapping activates.
-        l.update(
-            KN,
-            2.0 * l.params.tensile_strength / KN,
-            0.0,
-            &mut st,
-            &mut f,
-        );
-        assert!(f.yielded);
-        let c = l.cycle_rate(&st, &f, D);
-        assert_eq!(c.rate, 0.0);
-        assert!(c.plastic_rate > 0.0);
-    }
-
-    #[test]
-    fn a_jump_extrapolates_the_decaying_plastic_increment_of_a_yielding_cycle() {
-        let l = law();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        let uy = l.params.tensile_strength / KN;
-        // A cycle that ratchets: open a little beyond yield.
-        l.update(KN, uy + 1e-7, 0.0, &mut st, &mut f);
-        let (k1, up1) = (st.kappa, st.plastic_normal);
-        assert!(f.yielded && k1 > 0.0);
-        // Without an earlier ratcheting cycle, one skipped cycle is extrapolated.
-        l.apply_cycles(KN, &mut st, &mut f, &CycleRate::none(), 10.0);
-        assert!((st.kappa / (2.0 * k1) - 1.0).abs() < 1e-12);
-        assert!((st.plastic_normal / (2.0 * up1) - 1.0).abs() < 1e-12);
-        assert!(!f.yielded && f.start[0] == st.kappa);
-        // A second ratcheting cycle with half the increment: q = 0.5 per cycle over the
-        // 10-cycle jump, so the next 4 skipped cycles add δ (q + q² + q³ + q⁴).
-        let (k2, d2) = (st.kappa, 0.5 * k1 * 0.5f64.powf(9.0));
-        st.kappa += d2;
-        f.yielded = true;
-        l.apply_cycles(KN, &mut st, &mut f, &CycleRate::none(), 5.0);
-        let q = (d2 / k1).powf(1.0 / 10.0);
-        let sum = q + q * q + q.powi(3) + q.powi(4);
-        assert!(((st.kappa - k2) / (d2 * (1.0 + sum)) - 1.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn fatigue_displacement_accumulates_as_opening_in_tension() {
-        let l = law();
-        let (mut st, mut f) = (BondState::default(), FatigueState::default());
-        let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
-        l.apply_cycles(KN, &mut st, &mut f, &c, 100.0);
-        assert!(f.fatigue_displacement.0 > 0.0);
-        assert!((st.plastic_normal - f.fatigue_displacement.0).abs() < 1e-18);
-        // In pure tension the flow is pure opening, so κ = u^f / u_n^c exactly.
-        assert!((st.kappa - f.fatigue_displacement.0 / l.params.softening_normal).abs() < 1e-12);
-    }
-}
+mod tests;

@@ -1,0 +1,190 @@
+//! The model forms of the fatigue law: how the stress-intensity range is formed, what the
+//! fatigue damage does to a bond's displacements, and where the fatigue criterion lies.
+//!
+//! The seed paper (Nguyen et al. 2019, eqs. 9–13) names these ingredients without defining
+//! them (contact_model.md §5.1). Each choice is a scene option of the fatigue law, used only
+//! in the end-of-cycle pass, never in the per-step update. The forms and their single-bond
+//! closed forms are listed in docs/fatigue_law.md.
+
+use serde::{Deserialize, Serialize};
+
+/// How the stress-intensity range ΔK of a fatigue cycle is formed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StressIntensity {
+    /// ΔK = Δσ_eq √(π d), with the nominal (bond-area) stress range. The Paris rate of a bond
+    /// under constant nominal stress is constant.
+    #[default]
+    Nominal,
+    /// ΔK = Δσ_eq √(π d) / (1 − D): the stress carried by the intact ligament. The rate
+    /// rises as the bond is damaged.
+    Effective,
+    /// ΔK = Δσ_eq √(π a) with the crack length a = max(D_f, a₀/d)·d. This is a Paris law in
+    /// the crack length, which speeds up as the crack grows; a₀/d is
+    /// [`FatigueForm::initial_crack`].
+    CrackLength,
+}
+
+/// What a fatigue damage increment does to the bond's irreversible displacements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FatigueDisplacement {
+    /// An irreversible displacement along the flow direction at the cycle's peak, derived
+    /// from the damage increment through the softening lengths as for plastic flow. It is
+    /// capped at the bond's elastic opening at that peak. It unloads a bond held at a fixed
+    /// displacement.
+    #[default]
+    Flow,
+    /// Damage only. A bond held at a fixed displacement keeps its loading level; its force
+    /// falls by (1 − D).
+    DamageOnly,
+    /// The displacement that keeps the bond's force at the cycle's peak displacement
+    /// unchanged: the lost stiffness is made up by a larger elastic opening, so the intact
+    /// ligament carries the load and the bond's loading level rises as at constant stress.
+    ForcePreserving,
+}
+
+/// Where the fatigue criterion lies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FatigueCriterion {
+    /// A bond tires in a cycle whose peak loading level r_max ≥ ω. The criterion shrinks
+    /// with the damage D exactly as the yield surface does.
+    #[default]
+    Fixed,
+    /// A bond tires in a cycle whose peak loading level r_max ≥ ω (1 − D_f). The fatigue
+    /// surface also shrinks with the accumulated fatigue damage, so a bond that has started
+    /// to tire keeps tiring at lower levels. This follows the seed's Fig. 3, "the evolution of
+    /// the fatigue criterion against the increment of damage".
+    Evolving,
+}
+
+/// The model form of the fatigue law.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FatigueForm {
+    /// How ΔK is formed.
+    pub stress_intensity: StressIntensity,
+    /// What fatigue damage does to the displacements.
+    pub displacement: FatigueDisplacement,
+    /// Where the fatigue criterion lies.
+    pub criterion: FatigueCriterion,
+    /// Initial crack length as a fraction of the bond width, a₀/d, for
+    /// [`StressIntensity::CrackLength`] (0 < a₀/d < 1).
+    pub initial_crack: f64,
+}
+
+impl Default for FatigueForm {
+    fn default() -> Self {
+        Self {
+            stress_intensity: StressIntensity::Nominal,
+            displacement: FatigueDisplacement::Flow,
+            criterion: FatigueCriterion::Fixed,
+            initial_crack: 0.01,
+        }
+    }
+}
+
+impl FatigueForm {
+    /// The fatigue criterion in loading level for a bond with fatigue damage `df`.
+    #[inline]
+    pub fn threshold(&self, omega: f64, df: f64) -> f64 {
+        match self.criterion {
+            FatigueCriterion::Fixed => omega,
+            FatigueCriterion::Evolving => omega * (1.0 - df),
+        }
+    }
+
+    /// The factor g by which the ΔK form multiplies the nominal Paris rate
+    /// ρ₀ = C (Δσ_eq √(π d))^m / d. `df` is the fatigue damage and `intact_static` is
+    /// 1 − D_s, where D_s is the static part of the damage, so that 1 − D = (1 − D_s)(1 − D_f).
+    #[inline]
+    pub fn rate_factor(&self, m: f64, df: f64, intact_static: f64) -> f64 {
+        match self.stress_intensity {
+            StressIntensity::Nominal => 1.0,
+            StressIntensity::Effective => (intact_static * (1.0 - df)).powf(-m),
+            StressIntensity::CrackLength => df.max(self.initial_crack).powf(0.5 * m),
+        }
+    }
+
+    /// The fatigue damage after `cycles` cycles at the nominal rate `rho0`, starting from `df`.
+    /// The nominal stress range and the static damage are held constant. The rate
+    /// dD_f/dN = ρ₀ g(D_f) is integrated in closed form, so one jump of N cycles gives the
+    /// same damage as N single cycles. Returns 1 if the bond is exhausted within the cycles.
+    pub fn integrate(&self, m: f64, rho0: f64, df: f64, intact_static: f64, cycles: f64) -> f64 {
+        if cycles <= 0.0 || rho0 <= 0.0 {
+            return df;
+        }
+        let out = match self.stress_intensity {
+            StressIntensity::Nominal => df + rho0 * cycles,
+            StressIntensity::Effective => {
+                // d(1 − D_f)^(m+1)/dN = −(m + 1) ρ₀ (1 − D_s)^(−m).
+                let x =
+                    (1.0 - df).powf(m + 1.0) - (m + 1.0) * rho0 * intact_static.powf(-m) * cycles;
+                if x <= 0.0 {
+                    1.0
+                } else {
+                    1.0 - x.powf(1.0 / (m + 1.0))
+                }
+            }
+            StressIntensity::CrackLength => {
+                let a0 = self.initial_crack;
+                let mut df = df;
+                let mut left = cycles;
+                if df < a0 {
+                    // Below the initial crack the rate is that of the initial crack.
+                    let rate = rho0 * a0.powf(0.5 * m);
+                    let to_a0 = (a0 - df) / rate;
+                    if left <= to_a0 {
+                        return (df + rate * left).min(1.0);
+                    }
+                    df = a0;
+                    left -= to_a0;
+                }
+                // dD_f/dN = ρ₀ D_f^(m/2): D_f^e grows by e ρ₀ per cycle, e = 1 − m/2.
+                let e = 1.0 - 0.5 * m;
+                if e.abs() < 1e-12 {
+                    df * (rho0 * left).exp()
+                } else {
+                    let y = df.powf(e) + e * rho0 * left;
+                    if y <= 0.0 {
+                        f64::INFINITY
+                    } else {
+                        y.powf(1.0 / e)
+                    }
+                }
+            }
+        };
+        out.min(1.0)
+    }
+
+    /// The change (normal, shear) of the irreversible displacements of one fatigue increment.
+    /// `dkappa` is the increment of κ. `flow` is the unit flow direction (m_σ, m_τ) at the
+    /// cycle's peak and `dlambda` its multiplier. `open` is the bond's elastic opening
+    /// (normal ≥ 0, shear signed) at that peak, before the increment.
+    #[inline]
+    pub fn displacement(
+        &self,
+        dkappa: f64,
+        flow: (f64, f64),
+        dlambda: f64,
+        open: (f64, f64),
+    ) -> (f64, f64) {
+        match self.displacement {
+            FatigueDisplacement::Flow => {
+                let (on, os) = (open.0.max(0.0), open.1.abs());
+                (
+                    (dlambda * flow.0).clamp(-on, on),
+                    (dlambda * flow.1).clamp(-os, os),
+                )
+            }
+            FatigueDisplacement::DamageOnly => (0.0, 0.0),
+            FatigueDisplacement::ForcePreserving => {
+                // (1 − D_new) e_new = (1 − D_old) e_old with (1 − D_old)/(1 − D_new) = e^Δκ:
+                // the plastic displacement moves back by e_old (e^Δκ − 1). Compression is
+                // not degraded, so a closed bond keeps its normal displacement.
+                let grow = dkappa.exp_m1();
+                (-open.0.max(0.0) * grow, -open.1 * grow)
+            }
+        }
+    }
+}
