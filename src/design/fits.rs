@@ -97,6 +97,82 @@ impl StressRatioForm {
     }
 }
 
+/// The seed's S–N behaviours measured on a set of cyclic tests: life falls as the stress
+/// ratio rises, the slope of SR = a − b·log10 N, and the endurance limit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SnBehaviour {
+    /// The median life falls from each tested stress ratio to the next higher one: strictly
+    /// where the higher one fails, ties allowed between runouts (a runout counts at its cycle
+    /// count or the horizon, so a runout above a failure breaks it).
+    pub life_decreasing: bool,
+    /// SR = a − b·log10 N over the failures (absent with fewer than 3 or a rising line).
+    pub stress_ratio_form: Option<StressRatioForm>,
+    /// Endurance limit: the lowest tested stress ratio at which at least half the tests
+    /// failed within `horizon` cycles, if there is a lower tested ratio at which fewer did
+    /// (else the limit lies below the lowest tested ratio and is absent).
+    pub endurance_limit: Option<f64>,
+    /// The highest tested stress ratio at which fewer than half failed within `horizon`.
+    pub highest_runout_ratio: Option<f64>,
+    /// The horizon (cycles).
+    pub horizon: f64,
+}
+
+/// The S–N behaviours of (stress ratio, cycles, runout) points, failures counted within
+/// `horizon` cycles.
+pub fn sn_behaviour(points: &[(f64, f64, bool)], horizon: f64) -> SnBehaviour {
+    let mut ratios: Vec<f64> = points.iter().map(|p| p.0).collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios.dedup();
+    let level = |sr: f64| -> (f64, bool) {
+        let mut lives: Vec<f64> = points
+            .iter()
+            .filter(|p| p.0 == sr)
+            .map(|p| if p.2 { p.1.max(horizon) } else { p.1 })
+            .collect();
+        lives.sort_by(f64::total_cmp);
+        let failed = points
+            .iter()
+            .filter(|p| p.0 == sr && !p.2 && p.1 <= horizon)
+            .count();
+        let median = if lives.len() % 2 == 1 {
+            lives[lives.len() / 2]
+        } else {
+            0.5 * (lives[lives.len() / 2 - 1] + lives[lives.len() / 2])
+        };
+        (median, 2 * failed >= lives.len())
+    };
+    let levels: Vec<(f64, f64, bool)> = ratios
+        .iter()
+        .map(|&sr| {
+            let (m, f) = level(sr);
+            (sr, m, f)
+        })
+        .collect();
+    // Censored lives at the horizon may tie; a failing level must fall below the one before.
+    let life_decreasing = levels.len() >= 2
+        && levels
+            .windows(2)
+            .all(|w| w[1].1 < w[0].1 || (!w[1].2 && w[1].1 <= w[0].1));
+    let failures: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| !p.2 && p.1 <= horizon)
+        .map(|p| (p.0, p.1))
+        .collect();
+    let highest_runout_ratio = levels.iter().rev().find(|l| !l.2).map(|l| l.0);
+    let endurance_limit = levels
+        .iter()
+        .filter(|l| l.2 && highest_runout_ratio.is_some_and(|r| l.0 > r))
+        .map(|l| l.0)
+        .next();
+    SnBehaviour {
+        life_decreasing,
+        stress_ratio_form: fit_stress_ratio_form(&failures),
+        endurance_limit,
+        highest_runout_ratio,
+        horizon,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,5 +210,31 @@ mod tests {
         let f = fit_stress_ratio_form(&pts).expect("fits");
         // Regressing SR on log N shrinks the slope; the horizontal scatter is still near 0.2.
         assert!(f.s_log10_n > 0.15 && f.s_log10_n < 0.3, "{}", f.s_log10_n);
+    }
+
+    #[test]
+    fn the_endurance_limit_lies_above_the_highest_runout() {
+        let pts = [
+            (0.65, 1e6, true),
+            (0.70, 1e6, true),
+            (0.77, 2e5, false),
+            (0.85, 3e4, false),
+            (0.95, 2e3, false),
+        ];
+        let b = sn_behaviour(&pts, 1e6);
+        assert!(b.life_decreasing);
+        assert_eq!(b.endurance_limit, Some(0.77));
+        assert_eq!(b.highest_runout_ratio, Some(0.70));
+        let f = b.stress_ratio_form.expect("three failures");
+        assert!(f.b > 0.0 && f.points == 3);
+        // Every ratio fails: the limit lies below the tested range.
+        let b = sn_behaviour(&pts[2..], 1e6);
+        assert_eq!((b.endurance_limit, b.highest_runout_ratio), (None, None));
+        // A runout above a failure: life does not fall with the stress ratio.
+        let b = sn_behaviour(
+            &[(0.7, 5e5, false), (0.8, 1e6, true), (0.9, 1e3, false)],
+            1e6,
+        );
+        assert!(!b.life_decreasing);
     }
 }

@@ -38,6 +38,21 @@ pub struct Crack {
     pub damage: f64,
     /// True if the bond broke (D ≥ D_break) and is now a frictional contact.
     pub broken: bool,
+    /// Step at which it broke (`u32::MAX` if intact).
+    #[serde(skip)]
+    pub broken_step: u32,
+}
+
+impl Crack {
+    /// This crack as it was at step `step`: `None` if it had not cracked yet, else with
+    /// `broken` as it was then.
+    pub fn at_step(&self, step: u64) -> Option<Crack> {
+        let step = step.min(u32::MAX as u64 - 1) as u32;
+        (self.step <= step).then_some(Crack {
+            broken: self.broken && self.broken_step <= step,
+            ..*self
+        })
+    }
 }
 
 /// Cracked bonds, in the order they cracked (ties by bond index).
@@ -67,6 +82,7 @@ pub fn cracks<L: BondLaw>(s: &Solver<L>) -> Vec<Crack> {
                 },
                 damage: b.state.damage,
                 broken: !b.is_intact(),
+                broken_step: b.broken_step,
             }
         })
         .collect();

@@ -230,13 +230,13 @@ impl CrackRecord {
 
     /// The crack picture at step `step` (bonds cracked or broken by then), at cycle `cycle`.
     pub fn at(&self, cycle: f64, step: u64) -> CrackState {
-        let step = step.min(u32::MAX as u64 - 1) as u32;
+        let s32 = step.min(u32::MAX as u64 - 1) as u32;
         let live: Vec<&CrackedBond> = self
             .bonds
             .iter()
-            .filter(|b| b.cracked_step <= step)
+            .filter(|b| b.cracked_step <= s32)
             .collect();
-        let broken = live.iter().filter(|b| b.broken_step <= step).count();
+        let broken = live.iter().filter(|b| b.broken_step <= s32).count();
         // Union-find over the live cracked bonds, joined through shared discs.
         let mut parent: Vec<usize> = (0..live.len()).collect();
         fn root(parent: &mut [usize], mut k: usize) -> usize {
@@ -293,6 +293,7 @@ impl CrackRecord {
         let (height, x) = tallest.map_or((0.0, None), |(h, x)| (h, Some(x)));
         CrackState {
             cycle,
+            step,
             cracked: live.len(),
             broken,
             crack_height: height,
@@ -308,6 +309,8 @@ impl CrackRecord {
 pub struct CrackState {
     /// Cycle N.
     pub cycle: f64,
+    /// Solver step at the end of the explicit cycle the picture is taken at.
+    pub step: u64,
     /// Cracked bonds (D ≥ 0.5, including broken ones).
     pub cracked: usize,
     /// Broken bonds.

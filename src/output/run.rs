@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::files::{OutputDir, write_file, write_json};
 use crate::error::Result;
-use crate::lab::{BeamDims, CurvePoint, CyclicRun, MonotonicRun};
+use crate::lab::{BeamDims, BeamPicture, CurvePoint, CyclicRun, MonotonicRun};
 use crate::scene::Scene;
 
 /// Writes `curve.csv`: `step,deflection_mm,load_n,flexural_stress_mpa,flexural_strain`.
@@ -101,7 +101,11 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
         );
         crate::output::write_svg(
             &dir.file("report.svg"),
-            &crate::report::degradation_svg(&run.result, &title)?,
+            &crate::report::degradation_svg(
+                &run.result,
+                run.summary.behaviour.stages.as_ref(),
+                &title,
+            )?,
         )?;
     }
     if let Some(pic) = &run.picture {
@@ -113,6 +117,30 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
             &dir.file("cracks.svg"),
             &crate::report::cracks_svg(pic, &title)?,
         )?;
+        // The cracks at the end of stages 1 and 2, from the bonds' crack and break steps.
+        let b = &run.summary.behaviour;
+        if b.stages.is_some() {
+            for (k, st) in b.cracks.iter().take(2).enumerate() {
+                let then = BeamPicture {
+                    cracks: pic
+                        .cracks
+                        .iter()
+                        .filter_map(|c| c.at_step(st.step))
+                        .collect(),
+                    ..pic.clone()
+                };
+                let title = format!(
+                    "Cracks at the end of stage {} — {name}, seed {}, N = {:.0}",
+                    k + 1,
+                    run.summary.seed,
+                    st.cycle
+                );
+                crate::output::write_svg(
+                    &dir.file(&format!("cracks_stage{}.svg", k + 1)),
+                    &crate::report::cracks_svg(&then, &title)?,
+                )?;
+            }
+        }
     }
     if let Some(snap) = &run.snapshot {
         super::vtk::write_snapshots(dir.path(), std::slice::from_ref(snap))?;

@@ -1,13 +1,15 @@
-//! Modulus degradation of a cyclic test: modulus ratio against cycles, linear and log axes.
+//! Modulus degradation of a cyclic test: modulus ratio against cycles, linear and log axes,
+//! with the ends of the fitted stages marked.
 
 use plotters::prelude::*;
 
 use super::plot_err;
 use crate::error::Result;
-use crate::lab::CyclicResult;
+use crate::lab::{CyclicResult, StageFit};
 
-/// Writes the two-panel degradation figure.
-pub fn degradation_svg(r: &CyclicResult, title: &str) -> Result<String> {
+/// Writes the two-panel degradation figure; the ends of stages 1 and 2 of `stages`, if
+/// given, are drawn as dashed vertical lines.
+pub fn degradation_svg(r: &CyclicResult, stages: Option<&StageFit>, title: &str) -> Result<String> {
     let mut svg = String::new();
     {
         let e0 = r.initial_modulus;
@@ -43,6 +45,25 @@ pub fn degradation_svg(r: &CyclicResult, title: &str) -> Result<String> {
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))
                     .map_err(plot_err)?;
+                let grey = RGBColor(120, 120, 120);
+                for (k, n) in stages.iter().flat_map(|s| s.boundary_cycles).enumerate() {
+                    let n = n.max(1.0);
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            vec![(n, 0.0), (n, ymax)],
+                            6,
+                            4,
+                            grey.stroke_width(1),
+                        ))
+                        .map_err(plot_err)?;
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            format!("end of stage {}", k + 1),
+                            (n, 0.06 * ymax),
+                            ("sans-serif", 12).into_font().color(&grey),
+                        )))
+                        .map_err(plot_err)?;
+                }
             }};
         }
         panel!(

@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# Model-form study of the fatigue law: which forms reproduce the seed paper's fatigue
+# behaviours on the full-size beam (docs/fatigue_law.md)?
+#
+# Runs data/scenes/four_point_cyclic.toml (200 × 50 mm, seed-paper parameters, SR 0.77)
+# with the quasi-static cycle solver on packings 1, 2 and 3, one variant of the fatigue law
+# per folder. Each variant changes the forms named in VARIANTS below; the rest are the
+# defaults. P_ult of each packing is given (its shipped monotonic peak at the scene's
+# settings), so no run repeats the monotonic test. Two runs at a time, one thread each.
+# A folder that already has its summary.json is not rerun. Table:
+#   python3 scripts/fatigue_forms_table.py <out-dir>
+#
+#   bash benches/fatigue_forms.sh [out-dir] [variant ...]
+#       (default reports/fatigue_forms, every variant)
+#   SR=0.9 SEEDS="1 3" bash benches/fatigue_forms.sh /tmp/f90 damage_only
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-reports/fatigue_forms}
+shift || true
+bin=${CEMDEM:-target/release/cemdem}
+[ -x "$bin" ] || cargo build --release
+sr=${SR:-0.77}
+seeds=${SEEDS:-1 2 3}
+jobs=${JOBS:-2}
+
+# name: stress_intensity displacement criterion
+declare -A VARIANTS=(
+    [flow]="nominal flow fixed"
+    [effective]="effective flow fixed"
+    [crack_length]="crack_length flow fixed"
+    [evolving]="nominal flow evolving"
+    [damage_only]="nominal damage_only fixed"
+    [force_preserving]="nominal force_preserving fixed"
+    [damage_only_effective]="effective damage_only fixed"
+    [damage_only_crack_length]="crack_length damage_only fixed"
+    [force_preserving_effective]="effective force_preserving fixed"
+)
+# P_ult (N) of packings 1–3 (reports/four_point_cyclic*/summary.json, ultimate_load_n).
+declare -A PULT=([1]=61.318116453959256 [2]=27.31766985683662 [3]=42.16675334494762)
+
+names=("$@")
+[ ${#names[@]} -gt 0 ] || names=(flow effective crack_length evolving damage_only
+    force_preserving damage_only_effective damage_only_crack_length force_preserving_effective)
+
+grading=$(pwd)/data/gradings/
+tasks=()
+for name in "${names[@]}"; do
+    [ -n "${VARIANTS[$name]:-}" ] || { echo "unknown variant $name" >&2; exit 2; }
+    read -r si disp crit <<<"${VARIANTS[$name]}"
+    for s in $seeds; do
+        dir=$out/$name/seed$s
+        [ -f "$dir/summary.json" ] && continue
+        mkdir -p "$out/$name"
+        scene=$out/$name/seed$s.toml
+        [ -n "${PULT[$s]:-}" ] || { echo "no P_ult for packing $s" >&2; exit 2; }
+        sed -e "s|\"../gradings/|\"$grading|" \
+            -e "s|^seed = 1|seed = $s|" \
+            -e "s|^stress_ratio = 0.77|stress_ratio = $sr\nultimate_load_n = ${PULT[$s]}|" \
+            -e "s|^omega = 0.84|omega = 0.84\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"|" \
+            -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
+            data/scenes/four_point_cyclic.toml >"$scene"
+        tasks+=("$scene $dir")
+    done
+done
+[ ${#tasks[@]} -gt 0 ] || { echo "nothing to run in $out"; exit 0; }
+printf '%s\n' "${tasks[@]}" | xargs -P "$jobs" -L 1 sh -c \
+    '"$0" run "$1" --out "$2" --quiet >"$2.log" 2>&1 || echo "failed: $1 (see $2.log)"' "$bin"
+echo "table: python3 scripts/fatigue_forms_table.py $out"

@@ -1,0 +1,59 @@
+#!/usr/bin/env python3
+"""Tabulates a fatigue-form study (benches/fatigue_forms.sh): one row per variant and packing
+from each run's summary.json, the seed's behaviours as cemdem measured them.
+
+    python3 scripts/fatigue_forms_table.py <study-dir> [--csv]
+"""
+import json, os, sys
+
+
+def row(variant, seed, d):
+    b = d["behaviour"]
+    st = b.get("stages")
+    cracks = b.get("cracks", [])
+    life = f'{d["cycles_to_failure"]:.0f}' + ("+" if d["runout"] else "")
+    if st:
+        bounds = f'{st["boundaries"][0]:.2f} / {st["boundaries"][1]:.2f}'
+        slopes = " / ".join(f"{s:.2f}" for s in st["slopes"])
+        stages = "yes" if st["three_stages"] else (
+            "no stage 3" if not st["unstable_final_stage"] else "no fast stage 1")
+    else:
+        bounds, slopes, stages = "–", "–", "–"
+    picture = " → ".join(
+        f'{c["cracked"]}/{c["broken"]}' + (" M" if c["macro_crack"] else "") for c in cracks)
+    return [variant, str(seed), life, d["failure_mode"], bounds, slopes, stages, picture,
+            "yes" if b["diffuse_then_macro_crack"] else "no", str(d["explicit_cycles"]),
+            f'{d["wall_s"]:.0f}']
+
+
+def main():
+    if len(sys.argv) < 2:
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
+    root = sys.argv[1]
+    rows = []
+    for variant in sorted(os.listdir(root)):
+        vdir = os.path.join(root, variant)
+        if not os.path.isdir(vdir):
+            continue
+        for run in sorted(os.listdir(vdir)):
+            path = os.path.join(vdir, run, "summary.json")
+            if run.startswith("seed") and os.path.isfile(path):
+                with open(path) as f:
+                    rows.append(row(variant, run[4:], json.load(f)))
+    head = ["variant", "packing", "N_f", "end", "stage ends (N/N_f)", "stage slopes",
+            "three stages", "cracked/broken at stage ends (M = macro-crack)",
+            "diffuse, then macro-crack", "solved cycles", "wall (s)"]
+    if "--csv" in sys.argv:
+        print(",".join(head))
+        for r in rows:
+            print(",".join(c.replace(",", ";") for c in r))
+        return
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+
+
+if __name__ == "__main__":
+    main()
