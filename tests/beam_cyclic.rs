@@ -45,6 +45,12 @@ fn without_the_fatigue_extension_the_modulus_does_not_degrade() {
         8,
         "no fatigue → no jumps, every cycle explicit"
     );
+    let b = &r.summary.behaviour;
+    assert!(!b.fails_within_1e6);
+    // The warm-up cycles settle the beam by a few per cent (as the ratios below allow from
+    // cycle 3 on); after that no stage loses modulus.
+    let st = b.stages.expect("a stage fit");
+    assert!(!st.three_stages && st.losses[2].abs() < 0.03, "{st:?}");
     for c in &r.result.cycles[3..] {
         let ratio = c.modulus / r.result.initial_modulus;
         assert!(
@@ -87,6 +93,18 @@ fn with_fatigue_the_modulus_degrades_and_life_falls_with_the_stress_ratio() {
             mid < 0.98 && *ratios.last().unwrap() < mid,
             "SR {sr}: ratios {ratios:?}"
         );
+        // The measured behaviours: a failure within 10⁶ cycles, a stage fit whose ends lie
+        // in the life, and crack counts that never fall from one stage end to the next.
+        let b = &r.summary.behaviour;
+        assert!(b.fails_within_1e6);
+        let st = b.stages.expect("a stage fit");
+        assert!(0.0 < st.boundaries[0] && st.boundaries[0] < st.boundaries[1]);
+        assert!(st.boundary_cycles[1] < n);
+        assert_eq!(b.cracks.len(), 3);
+        assert!(b.cracks.windows(2).all(|w| w[0].cracked <= w[1].cracked
+            && w[0].broken <= w[1].broken
+            && w[0].step <= w[1].step));
+        assert_eq!(b.cracks[2].broken, r.summary.broken_bonds);
         lives.push(n);
     }
     assert!(lives[1] < lives[0], "N_f should fall with SR: {lives:?}");

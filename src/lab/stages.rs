@@ -6,7 +6,9 @@
 //!   interpolation between the recorded cycles, so that stretches of dense records do not
 //!   outweigh long jumps. Every segment spans at least 5 % of the life. The test shows three
 //!   stages when the first segment falls faster than the middle one and the last falls at
-//!   least [`STAGE3_FACTOR`] times faster than the middle one.
+//!   least [`STAGE3_FACTOR`] times faster than the middle one, each of the two losing at
+//!   least [`MIN_STAGE_LOSS`] of the initial modulus (so that noise on a flat curve is no
+//!   stage).
 //! * **Cracks.** Cracked (D ≥ 0.5) and broken bonds at a given step, and the tallest
 //!   connected crack that starts at the beam's bottom. Two cracked bonds are connected when
 //!   they share a disc and their contact points lie within 1.5 (r_j + r_k) of each other,
@@ -22,6 +24,8 @@ use crate::solver::{BondLaw, Solver};
 
 /// How many times faster than the middle stage the last one must fall to count as stage 3.
 pub const STAGE3_FACTOR: f64 = 3.0;
+/// Modulus ratio that stages 1 and 3 must each lose to count.
+pub const MIN_STAGE_LOSS: f64 = 0.02;
 /// Resampling points of the degradation curve.
 const GRID: usize = 101;
 /// Smallest segment, in grid intervals (5 % of the life).
@@ -40,9 +44,10 @@ pub struct StageFit {
     pub losses: [f64; 3],
     /// Root-mean-square residual of the fit (modulus ratio).
     pub rms: f64,
-    /// Stage 1 falls faster than stage 2.
+    /// Stage 1 falls faster than stage 2 and loses at least [`MIN_STAGE_LOSS`].
     pub fast_initial_stage: bool,
-    /// The last stage falls at least [`STAGE3_FACTOR`] times faster than the middle one.
+    /// The last stage falls at least [`STAGE3_FACTOR`] times faster than the middle one and
+    /// loses at least [`MIN_STAGE_LOSS`].
     pub unstable_final_stage: bool,
     /// Both: the curve has the seed's three stages.
     pub three_stages: bool,
@@ -146,8 +151,9 @@ pub fn fit_stages(curve: &[(f64, f64)], n_end: f64) -> Option<StageFit> {
     let xs = [(0.0, grid[i].0), (grid[i].0, grid[j].0), (grid[j].0, 1.0)];
     let slopes = [lines[0].0, lines[1].0, lines[2].0];
     let losses = [0, 1, 2].map(|k| -(slopes[k] * (xs[k].1 - xs[k].0)));
-    let fast_initial_stage = slopes[0] < slopes[1] && slopes[0] < 0.0;
-    let unstable_final_stage = slopes[2] < 0.0 && -slopes[2] >= STAGE3_FACTOR * slopes[1].abs();
+    let fast_initial_stage = slopes[0] < slopes[1] && losses[0] >= MIN_STAGE_LOSS;
+    let unstable_final_stage =
+        -slopes[2] >= STAGE3_FACTOR * slopes[1].abs() && losses[2] >= MIN_STAGE_LOSS;
     Some(StageFit {
         boundaries: [grid[i].0, grid[j].0],
         boundary_cycles: [grid[i].0 * n_end, grid[j].0 * n_end],
@@ -432,13 +438,22 @@ mod tests {
     }
 
     #[test]
-    fn a_steady_decline_is_not_three_stages() {
+    fn a_steady_decline_or_noise_is_not_three_stages() {
         let curve: Vec<(f64, f64)> = (0..=50)
             .map(|k| (k as f64, 1.0 - 0.01 * k as f64))
             .collect();
         let s = fit_stages(&curve, 50.0).expect("fit");
         assert!(!s.three_stages, "{s:?}");
         assert!(fit_stages(&curve[..3], 2.0).is_none());
+        // A flat curve with a last wiggle 10× steeper than the middle, losing 0.5 %.
+        let curve: Vec<(f64, f64)> = (0..=100)
+            .map(|k| {
+                let x = k as f64 / 100.0;
+                (x, 1.0 - 0.001 * x - if x > 0.9 { 0.05 * (x - 0.9) } else { 0.0 })
+            })
+            .collect();
+        let s = fit_stages(&curve, 1.0).expect("fit");
+        assert!(!s.unstable_final_stage, "{s:?}");
     }
 
     /// A beam 50 mm deep, bottom at y = 0, loading rollers at x = 75–125 mm, discs of 1 mm
