@@ -205,6 +205,11 @@ fn cyclic_scene_errors() {
     // ω outside (0, 1).
     let s = replace_line(&cyclic, "omega", "omega = 1.4");
     expect_error("omega", &s, &["fatigue.omega", "1.4", "(0, 1)"]);
+    // A fatigue form that does not exist, and an initial crack outside (0, 1).
+    let s = replace_line(&cyclic, "omega", "omega = 0.84\ndisplacement = \"bogus\"");
+    expect_error("form", &s, &["bogus", "damage_only", "force_preserving"]);
+    let s = replace_line(&cyclic, "omega", "omega = 0.84\ninitial_crack = 1.5");
+    expect_error("crack", &s, &["fatigue.initial_crack", "1.5", "(0, 1)"]);
 }
 
 #[test]

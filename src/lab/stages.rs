@@ -449,7 +449,10 @@ mod tests {
         let curve: Vec<(f64, f64)> = (0..=100)
             .map(|k| {
                 let x = k as f64 / 100.0;
-                (x, 1.0 - 0.001 * x - if x > 0.9 { 0.05 * (x - 0.9) } else { 0.0 })
+                (
+                    x,
+                    1.0 - 0.001 * x - if x > 0.9 { 0.05 * (x - 0.9) } else { 0.0 },
+                )
             })
             .collect();
         let s = fit_stages(&curve, 1.0).expect("fit");
