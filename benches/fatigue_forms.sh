@@ -23,8 +23,9 @@ sr=${SR:-0.77}
 seeds=${SEEDS:-1 2 3}
 jobs=${JOBS:-2}
 
-# name: stress_intensity displacement criterion
+# name: stress_intensity displacement criterion [off: the plain damage–plasticity law]
 declare -A VARIANTS=(
+    [plain]="nominal flow fixed off"
     [flow]="nominal flow fixed"
     [effective]="effective flow fixed"
     [crack_length]="crack_length flow fixed"
@@ -39,14 +40,16 @@ declare -A VARIANTS=(
 declare -A PULT=([1]=61.318116453959256 [2]=27.31766985683662 [3]=42.16675334494762)
 
 names=("$@")
-[ ${#names[@]} -gt 0 ] || names=(flow effective crack_length evolving damage_only
+[ ${#names[@]} -gt 0 ] || names=(plain flow effective crack_length evolving damage_only
     force_preserving damage_only_effective damage_only_crack_length force_preserving_effective)
 
 grading=$(pwd)/data/gradings/
 tasks=()
 for name in "${names[@]}"; do
     [ -n "${VARIANTS[$name]:-}" ] || { echo "unknown variant $name" >&2; exit 2; }
-    read -r si disp crit <<<"${VARIANTS[$name]}"
+    read -r si disp crit off <<<"${VARIANTS[$name]}"
+    enabled=true
+    [ "${off:-}" = off ] && enabled=false
     for s in $seeds; do
         dir=$out/$name/seed$s
         [ -f "$dir/summary.json" ] && continue
@@ -56,7 +59,7 @@ for name in "${names[@]}"; do
         sed -e "s|\"../gradings/|\"$grading|" \
             -e "s|^seed = 1|seed = $s|" \
             -e "s|^stress_ratio = 0.77|stress_ratio = $sr\nultimate_load_n = ${PULT[$s]}|" \
-            -e "s|^omega = 0.84|omega = 0.84\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"|" \
+            -e "s|^omega = 0.84|omega = 0.84\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
             data/scenes/four_point_cyclic.toml >"$scene"
         tasks+=("$scene $dir")
