@@ -7,7 +7,17 @@ from each run's summary.json, the seed's behaviours as cemdem measured them.
 import json, os, sys
 
 
-def row(variant, seed, d):
+def final_ratio(run_dir):
+    """Modulus ratio of the last solved cycle before the end (the lowest before a collapse)."""
+    path = os.path.join(run_dir, "degradation.csv")
+    if not os.path.isfile(path):
+        return "–"
+    with open(path) as f:
+        rows = [l.split(",") for l in f.read().split("\n")[1:] if l]
+    return f"{float(rows[-1][2]):.2f}" if rows else "–"
+
+
+def row(variant, seed, d, run_dir):
     b = d["behaviour"]
     st = b.get("stages")
     cracks = b.get("cracks", [])
@@ -17,11 +27,13 @@ def row(variant, seed, d):
         slopes = " / ".join(f"{s:.2f}" for s in st["slopes"])
         stages = "yes" if st["three_stages"] else (
             "no stage 3" if not st["unstable_final_stage"] else "no fast stage 1")
+        if d["runout"]:
+            stages += " (runout: curve to the shake-down)"
     else:
         bounds, slopes, stages = "–", "–", "–"
     picture = " → ".join(
         f'{c["cracked"]}/{c["broken"]}' + (" M" if c["macro_crack"] else "") for c in cracks)
-    return [variant, str(seed), life, d["failure_mode"], bounds, slopes, stages, picture,
+    return [variant, str(seed), life, d["failure_mode"], final_ratio(run_dir), bounds, slopes, stages, picture,
             "yes" if b["diffuse_then_macro_crack"] else "no", str(d["explicit_cycles"]),
             f'{d["wall_s"]:.0f}']
 
@@ -40,8 +52,8 @@ def main():
             path = os.path.join(vdir, run, "summary.json")
             if run.startswith("seed") and os.path.isfile(path):
                 with open(path) as f:
-                    rows.append(row(variant, run[4:], json.load(f)))
-    head = ["variant", "packing", "N_f", "end", "stage ends (N/N_f)", "stage slopes",
+                    rows.append(row(variant, run[4:], json.load(f), os.path.join(vdir, run)))
+    head = ["variant", "packing", "N_f", "end", "E/E₀ at the end", "stage ends (N/N_f)", "stage slopes",
             "three stages", "cracked/broken at stage ends (M = macro-crack)",
             "diffuse, then macro-crack", "solved cycles", "wall (s)"]
     if "--csv" in sys.argv:

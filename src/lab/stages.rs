@@ -337,8 +337,11 @@ pub struct CrackState {
 pub struct FatigueBehaviour {
     /// The beam failed (modulus drop or collapse) within 10⁶ cycles.
     pub fails_within_1e6: bool,
-    /// Three-stage fit of the degradation curve (absent with fewer than 4 records).
+    /// Three-stage fit of the degradation curve (absent with fewer than 4 records). A runout
+    /// is fitted up to its last solved cycle (its shake-down).
     pub stages: Option<StageFit>,
+    /// The seed's degradation: a failure within 10⁶ cycles through three stages.
+    pub fails_through_three_stages: bool,
     /// The crack picture at the end of stage 1, stage 2 and the test (only the end of the
     /// test without a stage fit).
     pub cracks: Vec<CrackState>,
@@ -381,9 +384,11 @@ pub fn behaviour(
         && !states[1].macro_crack
         && states[2].macro_crack
         && states[2].between_loading_rollers;
+    let fails_within_1e6 = failed && cycles_to_failure <= 1e6;
     FatigueBehaviour {
-        fails_within_1e6: failed && cycles_to_failure <= 1e6,
+        fails_within_1e6,
         stages,
+        fails_through_three_stages: fails_within_1e6 && stages.is_some_and(|s| s.three_stages),
         cracks: states,
         diffuse_then_macro_crack,
     }
