@@ -20,6 +20,14 @@ pub fn caption(file: &str) -> String {
             "Crack pattern at the end of the test: broken and damaged bonds drawn on the beam.",
         ),
         (
+            "cracks_stage1",
+            "Crack pattern at the end of stage 1 of the degradation curve (the fitted end of the fast initial stage).",
+        ),
+        (
+            "cracks_stage2",
+            "Crack pattern at the end of stage 2 of the degradation curve: the seed's picture has no macro-crack yet.",
+        ),
+        (
             "fit_monotonic",
             "Calibration: lab flexural curves (grey, mean in black) against the calibrated model on the calibration packings and on fresh packings.",
         ),
