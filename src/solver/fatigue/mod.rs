@@ -295,22 +295,22 @@ impl DamagePlasticFatigue {
 
     /// Applies `cycles` cycles after an explicit one and resets the cycle's extremes
     /// (contact_model.md §5.4–5.6). `c` is the bond's [`Self::cycle_rate`] of that cycle. A
-    /// fatigue cycle gets `cycles` Paris increments at `c.rate`, or fewer if its peak loading
-    /// level is falling: then only the `c.cycles_to_omega` cycles until the level,
-    /// extrapolated linearly from the previous explicit cycle, reaches the fatigue criterion
-    /// ω, because below ω the bond stops tiring.
-    /// The fatigue damage increment is converted to an
-    /// irreversible displacement along the flow direction at the cycle's peak stress, which
-    /// enters κ through the same law as plastic flow, so D = 1 − (1 − D_static)(1 − D_f). A
-    /// cycle that yielded got its plastic increment in the explicit cycle; over a jump that
-    /// increment (κ and u^p) is repeated for the `cycles − 1` skipped cycles, as cycle-jump
-    /// methods extrapolate every internal variable. Returns true if D_f reached 1.
+    /// fatigue cycle gets the Paris damage of `cycles` cycles at the cycle's nominal stress
+    /// (integrated for the ΔK form), or of fewer if its peak loading level is falling: then
+    /// only the `c.cycles_to_omega` cycles until the level, extrapolated linearly from the
+    /// previous explicit cycle, reaches the fatigue criterion, because below it the bond stops
+    /// tiring. The damage enters κ, so D = 1 − (1 − D_static)(1 − D_f), with the fatigue
+    /// displacement of the form ([`FatigueDisplacement`]); `kn` is the bond's intact normal
+    /// stiffness per area (Pa/m). A cycle that yielded got its plastic increment in the
+    /// explicit cycle; over a jump that increment (κ and u^p) is repeated for the
+    /// `cycles − 1` skipped cycles, as cycle-jump methods extrapolate every internal
+    /// variable. Returns true if D_f reached 1.
     ///
-    /// The fatigue displacement is capped at the bond's elastic opening at the cycle's peak
-    /// (`kn` is the bond's intact normal stiffness per area, Pa/m): a fatigue increment may
-    /// unload the bond to zero stress at that peak but never drive it past zero. Without the
-    /// cap, Δu = Δκ u_c can exceed the elastic range many times over when σt0/k_n ≪ u_c (a
-    /// stiff or ductile bond, or a long jump), and the bond snaps into compression.
+    /// The flow form's displacement is capped at the bond's elastic opening at the cycle's
+    /// peak: a fatigue increment may unload the bond to zero stress at that peak but never
+    /// drive it past zero. Without the cap, Δu = Δκ u_c can exceed the elastic range many
+    /// times over when σt0/k_n ≪ u_c (a stiff or ductile bond, or a long jump), and the bond
+    /// snaps into compression.
     pub fn apply_cycles(
         &self,
         kn: f64,
