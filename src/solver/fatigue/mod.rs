@@ -1,6 +1,7 @@
 //! The fatigue extension of the bond law (Nguyen et al. 2019, as specified in
 //! contact_model.md §5): loading level, fatigue criterion, Paris-law fatigue damage, fatigue
-//! displacement, and the end-of-cycle update that cycle jumping builds on.
+//! displacement, and the end-of-cycle update that cycle jumping builds on. The model forms the
+//! seed leaves open (ΔK, fatigue displacement, criterion) are scene options ([`FatigueForm`]).
 //!
 //! It is a second [`BondLaw`] implementation: the per-step update is the damage–plasticity law
 //! plus the tracking of the cycle's extremes in [`FatigueState`]. That state exists only in
