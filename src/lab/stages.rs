@@ -42,6 +42,9 @@ pub struct StageFit {
     pub slopes: [f64; 3],
     /// Modulus ratio lost in each stage, from the fitted lines at their ends.
     pub losses: [f64; 3],
+    /// Recorded (solved) cycles within each stage: a final stage of one or two records is a
+    /// collapse rather than a resolved unstable stage.
+    pub records: [usize; 3],
     /// Root-mean-square residual of the fit (modulus ratio).
     pub rms: f64,
     /// Stage 1 falls faster than stage 2 and loses at least [`MIN_STAGE_LOSS`].
@@ -154,7 +157,14 @@ pub fn fit_stages(curve: &[(f64, f64)], n_end: f64) -> Option<StageFit> {
     let fast_initial_stage = slopes[0] < slopes[1] && losses[0] >= MIN_STAGE_LOSS;
     let unstable_final_stage =
         -slopes[2] >= STAGE3_FACTOR * slopes[1].abs() && losses[2] >= MIN_STAGE_LOSS;
+    let (b1, b2) = (grid[i].0, grid[j].0);
+    let records = [
+        pts.iter().filter(|p| p.0 <= b1).count(),
+        pts.iter().filter(|p| p.0 > b1 && p.0 <= b2).count(),
+        pts.iter().filter(|p| p.0 > b2).count(),
+    ];
     Some(StageFit {
+        records,
         boundaries: [grid[i].0, grid[j].0],
         boundary_cycles: [grid[i].0 * n_end, grid[j].0 * n_end],
         slopes,
@@ -426,6 +436,8 @@ mod tests {
         assert!((s.slopes[1] + 0.0625).abs() < 0.005, "{:?}", s.slopes);
         assert!((s.slopes[2] + 2.5).abs() < 0.05, "{:?}", s.slopes);
         assert!(s.three_stages && s.rms < 1e-3);
+        assert_eq!(s.records.iter().sum::<usize>(), 201);
+        assert!((s.records[2] as i64 - 20).abs() <= 2, "{:?}", s.records);
     }
 
     #[test]
