@@ -396,7 +396,14 @@ impl DamagePlasticFatigue {
         // Elastic opening at the cycle's peak (before this increment's damage).
         let k_sec = (1.0 - st.damage) * kn;
         let open = (sigma / k_sec, tau / (k_sec / p.stiffness_ratio));
-        let (du_n, du_s) = form.displacement(dkappa, (ms, mt), dlambda, open);
+        // A bond this increment breaks keeps its displacements: the force-preserving opening
+        // grows without bound as D → 1, and a broken bond carries no cohesive force to keep.
+        let breaks = exhausted || 1.0 - (-(st.kappa + dkappa)).exp() >= p.break_damage;
+        let (du_n, du_s) = if breaks && form.displacement == FatigueDisplacement::ForcePreserving {
+            (0.0, 0.0)
+        } else {
+            form.displacement(dkappa, (ms, mt), dlambda, open)
+        };
         st.plastic_normal += du_n;
         st.plastic_shear += du_s;
         st.kappa += dkappa;

@@ -415,3 +415,19 @@ fn the_evolving_criterion_shrinks_with_fatigue_damage() {
     );
     assert!((f.threshold(0.84, 0.25) - 0.63).abs() < 1e-12);
 }
+
+/// A force-preserving increment that breaks the bond leaves its displacements alone: the
+/// opening that would keep the force grows without bound as D → 1.
+#[test]
+fn a_force_preserving_increment_that_breaks_the_bond_moves_nothing() {
+    let l = law_with(form(
+        StressIntensity::Nominal,
+        FatigueDisplacement::ForcePreserving,
+        FatigueCriterion::Fixed,
+    ));
+    let (mut st, mut f) = (BondState::default(), FatigueState::default());
+    let c = tension_cycle(&l, &mut st, &mut f, 0.9 * l.params.tensile_strength);
+    assert!(l.apply_cycles(KN, &mut st, &mut f, &c, 1e9), "exhausted");
+    assert_eq!((st.plastic_normal, st.plastic_shear), (0.0, 0.0));
+    assert!(st.damage >= l.params.break_damage);
+}
