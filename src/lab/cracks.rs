@@ -55,6 +55,15 @@ impl Crack {
     }
 }
 
+/// The contact point of discs `i` and `j`: on the line of centres, midway across their gap
+/// or overlap.
+pub fn contact_point(p: &crate::solver::Particles, i: usize, j: usize) -> (f64, f64) {
+    let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
+    let l = (dx * dx + dy * dy).sqrt().max(f64::MIN_POSITIVE);
+    let t = (p.radius[i] + 0.5 * (l - p.radius[i] - p.radius[j])) / l;
+    (p.x[i] + t * dx, p.y[i] + t * dy)
+}
+
 /// Cracked bonds, in the order they cracked (ties by bond index).
 pub fn cracks<L: BondLaw>(s: &Solver<L>) -> Vec<Crack> {
     let p = &s.particles;
@@ -64,12 +73,10 @@ pub fn cracks<L: BondLaw>(s: &Solver<L>) -> Vec<Crack> {
         .filter(|b| b.cracked_step != u32::MAX)
         .map(|b| {
             let (i, j) = (b.i as usize, b.j as usize);
-            let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
-            let l = (dx * dx + dy * dy).sqrt();
-            let t = (p.radius[i] + 0.5 * (l - p.radius[i] - p.radius[j])) / l;
+            let (x, y) = contact_point(p, i, j);
             Crack {
-                x: p.x[i] + t * dx,
-                y: p.y[i] + t * dy,
+                x,
+                y,
                 xi: p.x[i],
                 yi: p.y[i],
                 xj: p.x[j],

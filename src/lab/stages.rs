@@ -217,15 +217,12 @@ impl CrackRecord {
             .iter()
             .filter(|b| b.cracked_step != u32::MAX)
             .map(|b| {
-                let (i, j) = (b.i as usize, b.j as usize);
-                let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
-                let l = (dx * dx + dy * dy).sqrt().max(f64::MIN_POSITIVE);
-                let t = (p.radius[i] + 0.5 * (l - p.radius[i] - p.radius[j])) / l;
+                let (x, y) = super::cracks::contact_point(p, b.i as usize, b.j as usize);
                 CrackedBond {
                     i: b.i,
                     j: b.j,
-                    x: p.x[i] + t * dx,
-                    y: p.y[i] + t * dy,
+                    x,
+                    y,
                     cracked_step: b.cracked_step,
                     broken_step: b.broken_step,
                 }
