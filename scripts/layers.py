@@ -7,6 +7,7 @@ import os, re, sys
 # Lowest first; modules on one line form one layer (they may not import each other in a cycle).
 LAYERS = [
     ["error", "fingerprint"],
+    ["cluster"],
     ["solver"],
     ["specimen"],
     ["scene"],

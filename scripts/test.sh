@@ -5,6 +5,11 @@
 # Outside Rust, the tests need Debian's `chromium` (the report bundle is opened in headless
 # Chromium, and every shipped SVG is rendered there) and PyPI's `meshio` (VTK files are read
 # back with it). Without root, apt-get runs through sudo.
+#
+# The Slurm tests (tests/slurm.rs) need a Slurm that `sinfo` answers. When none does and this
+# user can start daemons (root or sudo), scripts/local-slurm.sh starts a one-node Slurm on
+# localhost (installing Debian's slurm-wlm and munge if missing) and stops it on exit.
+# Otherwise those tests are skipped, unless CEMDEM_REQUIRE_SLURM is set (CI sets it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SUDO=""
@@ -18,4 +23,10 @@ if ! python3 -c "import meshio" >/dev/null 2>&1; then
   echo "== installing meshio from PyPI (VTK test)"
   python3 -m pip install -q meshio || python3 -m pip install -q --user meshio
 fi
-exec cargo test "$@"
+if ! sinfo -h >/dev/null 2>&1 && { [ "$(id -u)" -eq 0 ] || [ -n "$SUDO" ]; }; then
+  echo "== starting a one-node Slurm on localhost (Slurm tests)"
+  bash scripts/local-slurm.sh start
+  export SLURM_CONF=${CEMDEM_SLURM_DIR:-/tmp/cemdem-slurm}/slurm.conf
+  trap 'bash scripts/local-slurm.sh stop' EXIT
+fi
+cargo test "$@"

@@ -133,6 +133,9 @@ pub enum Error {
     /// A benchmark child process failed.
     #[error("benchmark: {0}")]
     Bench(String),
+    /// A batch scheduler (Slurm) refused a job, or tasks of a job array left no result.
+    #[error("slurm: {0}")]
+    Cluster(String),
 }
 
 impl Error {

@@ -16,6 +16,7 @@
 
 pub mod calibrate;
 pub mod cli;
+pub mod cluster;
 pub mod design;
 pub mod ensemble;
 pub mod error;

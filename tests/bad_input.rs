@@ -210,6 +210,13 @@ fn cyclic_scene_errors() {
     expect_error("form", &s, &["bogus", "damage_only", "force_preserving"]);
     let s = replace_line(&cyclic, "omega", "omega = 0.84\ninitial_crack = 1.5");
     expect_error("crack", &s, &["fatigue.initial_crack", "1.5", "(0, 1)"]);
+    // A crossing slack outside [0, 10).
+    let s = replace_line(
+        &cyclic,
+        "stress_ratio",
+        "stress_ratio = 0.85\njump_crossing_slack = -1",
+    );
+    expect_error("slack", &s, &["test.jump_crossing_slack", "-1", "[0, 10)"]);
 }
 
 #[test]

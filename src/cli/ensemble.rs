@@ -1,4 +1,5 @@
-//! `cemdem ensemble <scene.toml> --samples N --out <dir> [--stress-ratios …] [--resume]`.
+//! `cemdem ensemble <scene.toml> --samples N --out <dir> [--stress-ratios …] [--resume]
+//! [--backend slurm …]`.
 
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -8,8 +9,11 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{self, bad};
+use super::backend::{ArrayRun, BackendArgs, absolute, check_complete, run_array};
 use crate::ensemble::summary::summarise;
-use crate::ensemble::{self, EnsembleSpec, Member, run_members, scene_key};
+use crate::ensemble::{
+    self, EnsembleSpec, Member, plan, run_members, run_task, scene_key, stored_members,
+};
 use crate::error::Error;
 use crate::output::ensemble::{MemberFiles, write_ensemble_outputs};
 use crate::scene::{Scene, TestSection};
@@ -34,6 +38,9 @@ pub struct EnsembleArgs {
     /// Stress ratios of a cyclic ensemble, comma separated, each in (0, 1.2].
     #[arg(long, value_delimiter = ',')]
     pub stress_ratios: Vec<f64>,
+    /// Where the members run (this machine, or a Slurm job array).
+    #[command(flatten)]
+    pub backend: BackendArgs,
 }
 
 /// Most members an ensemble accepts.
@@ -63,6 +70,13 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
         stress_ratios: a.stress_ratios.clone(),
     };
     let store = MemberFiles::create(&a.out)?;
+    if let Some(task) = a.backend.task {
+        a.backend.check_fault(task)?;
+        return super::with_threads(a.threads, || run_task(&spec, key, task, &store))?.map(|_| ());
+    }
+    if a.backend.slurm() {
+        return slurm(a, &spec, key, &store, start);
+    }
     let total = ensemble::plan(&spec).len() as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -85,9 +99,81 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
     for f in failures.lock().map(|f| f.clone()).unwrap_or_default() {
         eprintln!("warning: {f} (excluded from the statistics)");
     }
+    finish(a, &spec, &members, start)
+}
 
+/// The members as one Slurm array task each; then the same outputs as a local run, from the
+/// member files.
+fn slurm(
+    a: &EnsembleArgs,
+    spec: &EnsembleSpec,
+    key: u64,
+    store: &MemberFiles,
+    start: Instant,
+) -> Result<(), Error> {
+    let mut command = vec![
+        "ensemble".to_string(),
+        absolute(&a.scene),
+        "--samples".into(),
+        a.samples.to_string(),
+        "--out".into(),
+        absolute(&a.out),
+        "--threads".into(),
+        a.backend.cpus_per_task.to_string(),
+    ];
+    if !a.stress_ratios.is_empty() {
+        let srs: Vec<String> = a.stress_ratios.iter().map(|v| v.to_string()).collect();
+        command.extend(["--stress-ratios".into(), srs.join(",")]);
+    }
+    command.push("--task".into());
+    let all: Vec<usize> = (0..plan(spec).len()).collect();
+    if !a.resume && !a.backend.dry_run {
+        // A fresh run: results of an earlier run must not stand in for tasks that fail.
+        for (k, sr) in plan(spec) {
+            store.remove(k, sr)?;
+        }
+    }
+    let missing = || {
+        if a.resume {
+            stored_members(spec, key, store).1
+        } else {
+            all.clone()
+        }
+    };
+    match run_array(&a.out, "ensemble", a.resume, &a.backend, &missing, command)? {
+        ArrayRun::DryRun(p) => {
+            println!("batch script written (not submitted): {}", p.display());
+            return Ok(());
+        }
+        ArrayRun::NothingMissing | ArrayRun::Finished => {}
+    }
+    let (members, missing) = stored_members(spec, key, store);
+    let runs = plan(spec);
+    check_complete(&a.out, &missing, &|t| match runs.get(t) {
+        Some((k, Some(sr))) => format!("member {k}, SR {sr}"),
+        Some((k, None)) => format!("member {k}"),
+        None => String::new(),
+    })?;
+    for m in &members {
+        if let Some(e) = &m.error {
+            eprintln!(
+                "warning: member {} (seed {}): {e} (excluded from the statistics)",
+                m.index, m.seed
+            );
+        }
+    }
+    finish(a, spec, &members, start)
+}
+
+/// The statistics, the output files and the printed summary of a finished ensemble.
+fn finish(
+    a: &EnsembleArgs,
+    spec: &EnsembleSpec,
+    members: &[Member],
+    start: Instant,
+) -> Result<(), Error> {
     let mut summary = summarise(
-        &members,
+        members,
         &a.scene.display().to_string(),
         spec.scene.file.specimen.seed,
         a.samples,
@@ -96,7 +182,7 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
     write_ensemble_outputs(
         &a.out,
         &spec.scene.file.test,
-        &members,
+        members,
         &summary,
         &format!("cemdem ensemble — {}", a.scene.display()),
     )?;

@@ -1,6 +1,7 @@
 //! Command-line interface: one file per subcommand.
 
 pub mod args;
+pub mod backend;
 pub mod bench;
 pub mod calibrate;
 pub mod design;

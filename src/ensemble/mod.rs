@@ -125,6 +125,52 @@ pub fn run_members(
     members.into_iter().collect()
 }
 
+/// Runs plan entry `task` alone and stores it: one task of a job array.
+pub fn run_task(
+    spec: &EnsembleSpec,
+    key: u64,
+    task: usize,
+    store: &dyn MemberStore,
+) -> Result<Member> {
+    let runs = plan(spec);
+    let &(k, sr) = runs.get(task).ok_or_else(|| {
+        crate::error::Error::from(crate::error::InputError {
+            file: "command line".into(),
+            line: None,
+            field: "--task".into(),
+            value: task.to_string(),
+            allowed: format!("a plan index from 0 to {}", runs.len().saturating_sub(1)),
+        })
+    })?;
+    let m = run_member(
+        &spec.scene,
+        key,
+        k,
+        member_seed(spec.scene.file.specimen.seed, k),
+        sr,
+    );
+    store.save(&m)?;
+    Ok(m)
+}
+
+/// The stored members of this scene (`key`) in plan order, and the plan indices that have
+/// none: what a job array has delivered so far.
+pub fn stored_members(
+    spec: &EnsembleSpec,
+    key: u64,
+    store: &dyn MemberStore,
+) -> (Vec<Member>, Vec<usize>) {
+    let mut found = Vec::new();
+    let mut missing = Vec::new();
+    for (i, &(k, sr)) in plan(spec).iter().enumerate() {
+        match store.load(k, sr).filter(|m| m.scene_key == key) {
+            Some(m) => found.push(m),
+            None => missing.push(i),
+        }
+    }
+    (found, missing)
+}
+
 /// Runs one member; a failed run is recorded, not fatal.
 fn run_member(scene: &Scene, key: u64, index: usize, seed: u64, sr: Option<f64>) -> Member {
     let mut sc = scene.clone().with_seed(seed);

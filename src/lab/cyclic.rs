@@ -54,6 +54,9 @@ pub struct CyclicProgram {
     pub max_jump: f64,
     /// End each jump before a tiring contact's falling loading level reaches ω.
     pub resolve_omega: bool,
+    /// Damage, as a fraction of `jump_damage`, a tiring bond may accumulate past an
+    /// extrapolated crossing before it ends a jump ([`crate::lab::jump::SLACK`] by default).
+    pub crossing_slack: f64,
     /// Failure when the modulus falls to this fraction of the initial modulus.
     pub failure_modulus_ratio: f64,
     /// Collapse when the peak deflection exceeds this multiple of the first cycle's.
@@ -467,7 +470,7 @@ pub fn run_cyclic(
         // End-of-cycle pass: Paris rates, jump length, fatigue increments (one pass, parallel
         // over bonds, each bond independent: deterministic).
         let rates = cycle_rates(s);
-        let caps = JumpCaps::of(&s.bonds, &rates, prog.jump_damage);
+        let caps = JumpCaps::of(&s.bonds, &rates, prog.jump_damage, prog.crossing_slack);
         let (jump, limit) = policy.next(&mut jumps, explicit, n, &caps);
         apply_jump(s, &rates, jump);
         cycles.push(CycleRecord {

@@ -61,12 +61,12 @@ impl JumpLimit {
     }
 }
 
-/// Damage, as a fraction of `jump_damage`, that a tiring bond may get wrong past a crossing
-/// extrapolated from its measured level trend (of ω or of its yield surface) before it limits
-/// a jump: a fraction of a cycle for bonds that tire at ordinary rates (1e-4 per cycle), but
-/// bonds with negligible rates (C × 1e-6), whose level only jitters, do not force
-/// every-cycle runs.
-pub const SLACK: f64 = 1e-5;
+/// The default crossing slack: damage, as a fraction of `jump_damage`, that a tiring bond
+/// may get wrong past a crossing extrapolated from its measured level trend (of ω or of its
+/// yield surface) before it limits a jump. It is a fraction of a cycle for bonds that tire at
+/// ordinary rates (1e-4 per cycle), but bonds with negligible rates (C × 1e-6), whose level
+/// only jitters, do not force every-cycle runs. Scenes set it as `jump_crossing_slack`.
+pub const SLACK: f64 = crate::scene::DEFAULT_CROSSING_SLACK;
 
 /// Consecutive explicit cycles without any tiring or yielding bond that mark a shake-down.
 pub const SHAKEDOWN_CYCLES: u32 = 5;
@@ -103,15 +103,15 @@ pub struct JumpCaps {
 impl JumpCaps {
     /// The caps of the intact bonds at their cycle rates. A bond whose Paris damage beyond
     /// a measured-trend crossing (of ω, or of its yield surface) would stay below
-    /// [`SLACK`] × `jump_damage` does not limit the jump.
-    pub fn of(bonds: &[Bond], rates: &[CycleRate], jump_damage: f64) -> Self {
+    /// `crossing_slack` × `jump_damage` does not limit the jump.
+    pub fn of(bonds: &[Bond], rates: &[CycleRate], jump_damage: f64, crossing_slack: f64) -> Self {
         bonds
             .iter()
             .zip(rates)
             .filter(|(b, _)| b.is_intact())
             .fold(Self::none(), |a, (_, c)| {
                 let slack = if c.rate > 0.0 {
-                    SLACK * jump_damage / c.rate
+                    crossing_slack * jump_damage / c.rate
                 } else {
                     0.0
                 };
@@ -362,6 +362,7 @@ mod tests {
             &[bond(true), bond(false), bond(true)],
             &[rate(1e-5, 300.0), rate(1.0, 1.0), rate(2e-5, 900.0)],
             0.02,
+            SLACK,
         );
         assert_eq!(caps.rate_max, 2e-5);
         assert_eq!(caps.own, 300.0);

@@ -205,6 +205,7 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         jump_damage: t.jump_damage,
         max_jump: t.max_jump,
         resolve_omega: t.jump_resolve_omega,
+        crossing_slack: t.jump_crossing_slack,
         failure_modulus_ratio: t.failure_modulus_ratio,
         collapse_deflection_factor: t.collapse_deflection_factor,
         stiffness_guess: guess,

@@ -8,6 +8,7 @@ pub mod ensemble;
 pub mod files;
 pub mod run;
 pub mod run_database;
+pub mod slurm;
 pub mod sn;
 pub mod study;
 pub mod twin;

@@ -148,6 +148,11 @@ pub struct CyclicSection {
     /// criterion ω (true, the default), instead of extrapolating its Paris rate past it.
     #[serde(default = "default_true")]
     pub jump_resolve_omega: bool,
+    /// Damage, as a fraction of `jump_damage`, that a tiring bond may accumulate past a
+    /// crossing of its yield surface or of ω extrapolated from its measured level trend
+    /// before that crossing ends a jump (0 ≤ slack < 10; default 1e-5).
+    #[serde(default = "default_crossing_slack")]
+    pub jump_crossing_slack: f64,
     /// Failure when the modulus falls to this fraction of the initial modulus.
     #[serde(default = "default_failure_ratio")]
     pub failure_modulus_ratio: f64,
@@ -167,6 +172,12 @@ fn default_jump_damage() -> f64 {
 }
 fn default_max_jump() -> f64 {
     1e4
+}
+/// The default `jump_crossing_slack` (see the cyclic driver's jump policy).
+pub const DEFAULT_CROSSING_SLACK: f64 = 1e-5;
+
+fn default_crossing_slack() -> f64 {
+    DEFAULT_CROSSING_SLACK
 }
 fn default_true() -> bool {
     true

@@ -13,8 +13,8 @@ mod validate;
 use std::path::{Path, PathBuf};
 
 pub use file::{
-    CyclicSection, FatigueSection, MaterialSection, MonotonicSection, NumericsSection,
-    OutputsSection, SceneFile, SolverChoice, SpecimenSection, TestSection,
+    CyclicSection, DEFAULT_CROSSING_SLACK, FatigueSection, MaterialSection, MonotonicSection,
+    NumericsSection, OutputsSection, SceneFile, SolverChoice, SpecimenSection, TestSection,
 };
 pub use preset::Preset;
 pub use text::{find_line, toml_error};

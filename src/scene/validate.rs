@@ -222,6 +222,7 @@ fn test(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
             c.open(sec, "max_cycles", t.max_cycles, 0.0, inf)?;
             c.from(sec, "jump_damage", t.jump_damage, 0.0, 1.0)?;
             c.from(sec, "max_jump", t.max_jump, 1.0, inf)?;
+            c.from(sec, "jump_crossing_slack", t.jump_crossing_slack, 0.0, 10.0)?;
             c.open(
                 sec,
                 "failure_modulus_ratio",

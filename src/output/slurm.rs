@@ -1,0 +1,87 @@
+//! The files of a Slurm run in `<out>/slurm/`: the batch scripts, the record of submitted
+//! arrays (`submissions.json`) and, after a run that left tasks without a result,
+//! `status.json`.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::files::{write_file_atomic, write_json};
+use crate::cluster::{Submission, TaskOutcome};
+use crate::error::{Error, Result};
+
+/// The `slurm/` folder of an output folder, created if missing, as an absolute path (the
+/// compute nodes write into it).
+pub fn slurm_dir(out: &Path) -> Result<PathBuf> {
+    let dir = out.join("slurm");
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    std::path::absolute(&dir).map_err(|e| Error::io(&dir, e))
+}
+
+/// Writes batch script number `n` of `name` and returns its path.
+pub fn write_script(dir: &Path, name: &str, n: usize, text: &str) -> Result<PathBuf> {
+    let path = dir.join(format!("{name}_{n}.sbatch"));
+    write_file_atomic(&path, text.as_bytes())?;
+    Ok(path)
+}
+
+/// The arrays submitted so far for this output folder (empty if none).
+pub fn read_submissions(dir: &Path) -> Result<Vec<Submission>> {
+    let path = dir.join("submissions.json");
+    match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text).map_err(|e| Error::Record {
+            file: path.display().to_string(),
+            message: format!("not a submission record of this version: {e}"),
+        }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
+        Err(e) => Err(Error::io(&path, e)),
+    }
+}
+
+/// Appends a submitted array to `submissions.json` (atomically replaced).
+pub fn record_submission(dir: &Path, s: &Submission) -> Result<()> {
+    let mut all = read_submissions(dir)?;
+    all.push(s.clone());
+    let text = serde_json::to_string_pretty(&all)?;
+    write_file_atomic(&dir.join("submissions.json"), text.as_bytes())
+}
+
+/// Removes the exit-status files of `tasks` before they are submitted again, so that an
+/// outcome read later belongs to the new attempt.
+pub fn clear_statuses(dir: &Path, tasks: &[usize]) -> Result<()> {
+    for t in tasks {
+        let p = dir.join(format!("task_{t}.rc"));
+        match std::fs::remove_file(&p) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::io(&p, e)),
+        }
+    }
+    Ok(())
+}
+
+/// One task that left no result.
+#[derive(Debug, Clone, Serialize)]
+pub struct MissingTask {
+    /// Task index (the plan index of the run).
+    pub task: usize,
+    /// What the task's files say.
+    pub outcome: TaskOutcome,
+    /// Its Slurm log.
+    pub log: String,
+}
+
+/// Writes `status.json`: the tasks that left no result.
+pub fn write_status(dir: &Path, missing: &[MissingTask]) -> Result<()> {
+    write_json(&dir.join("status.json"), &missing)
+}
+
+/// Removes a `status.json` of an earlier attempt (after a run that completed).
+pub fn clear_status(dir: &Path) -> Result<()> {
+    let p = dir.join("status.json");
+    match std::fs::remove_file(&p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(&p, e)),
+    }
+}
