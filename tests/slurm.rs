@@ -323,3 +323,114 @@ fn bad_slurm_options_are_refused_before_anything_is_submitted() {
         assert!(err.contains(arg), "{err}");
     }
 }
+
+/// A one-parameter campaign on the tiny beam, on twin data made here.
+fn tiny_campaign(d: &Path) -> PathBuf {
+    std::fs::create_dir_all(d).unwrap();
+    let data = d.join("data");
+    ok(cemdem(&[
+        "twin",
+        MONO,
+        "--seeds",
+        "101,102",
+        "--out",
+        data.to_str().unwrap(),
+        "--set",
+        "contact_modulus_gpa=2.0",
+    ])
+    .output()
+    .unwrap());
+    let scene = std::fs::canonicalize(MONO).unwrap();
+    let text = format!(
+        r#"name = "slurm_test"
+seed = 5
+fidelity = "screening"
+
+[monotonic]
+scene = "{}"
+curves = ["{}", "{}"]
+specimens = 1
+initial_points = 4
+infill_points = 2
+confirm_specimens = 1
+
+[[monotonic.parameters]]
+name = "contact_modulus_gpa"
+lower = 0.5
+upper = 5.0
+scale = "log"
+"#,
+        scene.display(),
+        data.join("beam_101.csv").display(),
+        data.join("beam_102.csv").display()
+    );
+    let p = d.join("campaign.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A calibration `summary.json` without anything timed.
+fn calibration_summary(out: &Path) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(o) => {
+                o.retain(|k, _| !k.contains("wall"));
+                o.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v: serde_json::Value = serde_json::from_str(&read(out.join("summary.json"))).unwrap();
+    strip(&mut v);
+    v
+}
+
+fn calibrate(camp: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut a = vec![
+        "calibrate",
+        camp.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    a.extend_from_slice(extra);
+    cemdem(&a)
+}
+
+#[test]
+fn a_calibration_through_slurm_gives_the_local_summary_and_resumes_a_failed_batch() {
+    if !have_slurm() {
+        return;
+    }
+    let d = out_dir("cal");
+    let camp = tiny_campaign(&d);
+    let local = d.join("local");
+    ok(calibrate(&camp, &local, &[]).output().unwrap());
+
+    // Point 2 of the design batch fails: the campaign stops, the other points' records are
+    // kept, and the resumed campaign submits only that point, then goes on batch by batch.
+    let out = d.join("slurm");
+    let o = calibrate(&camp, &out, &SLURM)
+        .env("CEMDEM_FAULT_TASK", "2")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("task 2 (monotonic point, Design) failed"),
+        "{err}"
+    );
+    assert_eq!(tasks_of(&submissions(&out)[0]), [0, 1, 2, 3]);
+    ok(
+        calibrate(&camp, &out, &[&SLURM[..], &["--resume"]].concat())
+            .output()
+            .unwrap(),
+    );
+    let subs = submissions(&out);
+    assert_eq!(tasks_of(&subs[1]), [2]);
+    // Design, two infill points, the optimum and its confirmation: one array each.
+    assert_eq!(subs.len(), 6, "{subs:?}");
+    assert_eq!(calibration_summary(&out), calibration_summary(&local));
+}

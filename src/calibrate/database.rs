@@ -88,6 +88,8 @@ pub fn key(stage: &str, unit: &[f64], seeds: &[u64], fidelity: &str, context: &s
 pub trait RunStore: Sync {
     /// A stored evaluation; counts it as reused and as used by this run.
     fn get(&self, key: &str) -> Option<Evaluation>;
+    /// Whether the store holds `key` (counts nothing).
+    fn contains(&self, key: &str) -> bool;
     /// Keeps a new evaluation (whole or not at all) and counts it as used by this run.
     fn append(&self, e: &Evaluation) -> Result<()>;
     /// The store's name in messages (the database file).

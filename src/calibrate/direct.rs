@@ -72,6 +72,7 @@ pub fn direct_nelder_mead(
         fidelity: fidelity_label(c),
         db,
         data: StageData::Monotonic(&tgt),
+        executor: None,
     };
     let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 0.75)).collect();
     // The outcome is filled in as the search runs.

@@ -2,10 +2,17 @@
 //! misfit against the lab data, and the record for the run database. A run that fails
 //! (instability, NaN, no quasi-static response) is recorded and left out; a point whose runs
 //! all fail has no misfit and is left out of the surrogate, never fatal.
+//!
+//! With a [`PointExecutor`] (a cluster), the points of a batch that the run database does not
+//! hold are handed over as [`PointJob`]s, each complete enough to be evaluated by another
+//! process ([`evaluate_job`]); their records then enter the database exactly as local ones.
 
+use std::collections::HashMap;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use super::database::{Evaluation, Purpose, RunStore, key};
 use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, mean_curve, sn_misfit};
@@ -29,6 +36,146 @@ pub struct StageContext<'a> {
     pub db: &'a dyn RunStore,
     /// Stage-specific data.
     pub data: StageData<'a>,
+    /// Where the points missing from the database are evaluated (none: here, in parallel).
+    pub executor: Option<&'a dyn PointExecutor>,
+}
+
+/// Evaluates the points of a batch somewhere else (a Slurm job array), for
+/// [`StageContext::evaluate`].
+pub trait PointExecutor: Sync {
+    /// Evaluates every job; returns each one's record by key, or fails if any is missing.
+    fn run(&self, jobs: &[PointJob]) -> Result<HashMap<String, Evaluation>>;
+}
+
+/// One point to evaluate, with everything its evaluation needs.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PointJob {
+    /// The point's database key.
+    pub key: String,
+    /// `monotonic` or `fatigue`.
+    pub stage: String,
+    /// The scene's file (relative files are found beside it).
+    pub scene_path: PathBuf,
+    /// The scene.
+    pub scene: crate::scene::SceneFile,
+    /// Free parameters.
+    pub params: Vec<Parameter>,
+    /// Fidelity label.
+    pub fidelity: String,
+    /// Unit-cube coordinates.
+    pub unit: Vec<f64>,
+    /// Packing seeds.
+    pub seeds: Vec<u64>,
+    /// Why it is run.
+    pub purpose: Purpose,
+    /// Fingerprint of the data.
+    pub data_fingerprint: String,
+    /// The data.
+    pub data: JobData,
+}
+
+/// The data of a [`PointJob`] (owned [`StageData`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum JobData {
+    /// Stage 1.
+    Monotonic(MonotonicTarget),
+    /// Stage 2.
+    Fatigue {
+        /// S–N points.
+        sn: Vec<SnPoint>,
+        /// Degradation curves with their stress ratios.
+        degradation: Vec<(f64, DegradationCurve)>,
+        /// Weights (S–N, degradation).
+        weights: (f64, f64),
+        /// P_ult by packing seed.
+        ultimate: Vec<(u64, f64)>,
+        /// Cycle caps by stress ratio.
+        caps: Option<Vec<(f64, f64)>>,
+    },
+}
+
+/// A store that keeps nothing: an evaluation in another process reports its record back
+/// instead.
+struct NoStore;
+
+impl RunStore for NoStore {
+    fn get(&self, _: &str) -> Option<Evaluation> {
+        None
+    }
+    fn contains(&self, _: &str) -> bool {
+        false
+    }
+    fn append(&self, _: &Evaluation) -> Result<()> {
+        Ok(())
+    }
+    fn name(&self) -> String {
+        "(array task)".into()
+    }
+    fn reused_runs(&self) -> usize {
+        0
+    }
+    fn used_wall_s(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Evaluates one job (an array task's work) and returns its record. Fails if the job's key
+/// is not the one this build computes for it (another model revision).
+pub fn evaluate_job(job: &PointJob) -> Result<Evaluation> {
+    let base = job.scene_path.parent().unwrap_or(std::path::Path::new("."));
+    let grading = crate::specimen::Grading::read(&base.join(&job.scene.specimen.grading_file))?;
+    let scene = Scene {
+        file: job.scene.clone(),
+        path: job.scene_path.clone(),
+        grading,
+    };
+    let stage = match job.stage.as_str() {
+        "monotonic" => "monotonic",
+        "fatigue" => "fatigue",
+        other => return Err(Error::internal(format!("a point job of stage {other:?}"))),
+    };
+    let data = match &job.data {
+        JobData::Monotonic(t) => StageData::Monotonic(t),
+        JobData::Fatigue {
+            sn,
+            degradation,
+            weights,
+            ultimate,
+            caps,
+        } => StageData::Fatigue {
+            sn,
+            degradation,
+            weights: *weights,
+            ultimate,
+            caps: caps.as_deref(),
+        },
+    };
+    let ctx = StageContext {
+        stage,
+        scene: &scene,
+        params: &job.params,
+        fidelity: job.fidelity.clone(),
+        db: &NoStore,
+        data,
+        executor: None,
+    };
+    let k = ctx.point_key(&job.unit, &job.seeds);
+    if k != job.key {
+        return Err(Error::Record {
+            file: "point job".into(),
+            message: format!(
+                "key {} is not this build's {k} for the point (another model revision?)",
+                job.key
+            ),
+        });
+    }
+    ctx.evaluate_one(
+        &job.unit,
+        &job.seeds,
+        job.purpose,
+        &job.data_fingerprint,
+        &HashMap::new(),
+    )
 }
 
 /// The data a stage fits.
@@ -90,10 +237,75 @@ impl StageContext<'_> {
     ) -> Result<Vec<Evaluation>> {
         // Once per batch: the data do not change from point to point.
         let data = self.data.fingerprint();
+        let done = match self.executor {
+            Some(ex) => {
+                let mut jobs: Vec<PointJob> = Vec::new();
+                for u in points {
+                    let key = self.point_key(u, seeds);
+                    if !self.db.contains(&key) && !jobs.iter().any(|j| j.key == key) {
+                        jobs.push(self.job(key, u, seeds, purpose, &data));
+                    }
+                }
+                if jobs.is_empty() {
+                    HashMap::new()
+                } else {
+                    ex.run(&jobs)?
+                }
+            }
+            None => HashMap::new(),
+        };
         points
             .par_iter()
-            .map(|u| self.evaluate_one(u, seeds, purpose, &data))
+            .map(|u| self.evaluate_one(u, seeds, purpose, &data, &done))
             .collect()
+    }
+
+    /// The job of a point for an executor.
+    fn job(&self, key: String, u: &[f64], seeds: &[u64], purpose: Purpose, data: &str) -> PointJob {
+        PointJob {
+            key,
+            stage: self.stage.to_string(),
+            scene_path: std::path::absolute(&self.scene.path)
+                .unwrap_or_else(|_| self.scene.path.clone()),
+            scene: self.scene.file.clone(),
+            params: self.params.to_vec(),
+            fidelity: self.fidelity.clone(),
+            unit: u.to_vec(),
+            seeds: seeds.to_vec(),
+            purpose,
+            data_fingerprint: data.to_string(),
+            data: match &self.data {
+                StageData::Monotonic(t) => JobData::Monotonic((*t).clone()),
+                StageData::Fatigue {
+                    sn,
+                    degradation,
+                    weights,
+                    ultimate,
+                    caps,
+                } => JobData::Fatigue {
+                    sn: sn.to_vec(),
+                    degradation: degradation.to_vec(),
+                    weights: *weights,
+                    ultimate: ultimate.to_vec(),
+                    caps: caps.map(|c| c.to_vec()),
+                },
+            },
+        }
+    }
+
+    /// The database key of a point.
+    fn point_key(&self, u: &[f64], seeds: &[u64]) -> String {
+        let revision = crate::solver::model_revision_tag();
+        let context = match &self.data {
+            StageData::Monotonic(_) => revision,
+            // Stage-2 results depend on the stage-1 material of the scene, and on the caps.
+            StageData::Fatigue { caps, .. } => format!(
+                "{revision} {:?}{}",
+                self.scene.file.material,
+                caps.map_or(String::new(), |c| format!(" caps {c:?}"))
+            ),
+        };
+        key(self.stage, u, seeds, &self.fidelity, &context)
     }
 
     /// Whether the parameters at `u` make a valid material (e.g. C0 > σt0·tan φ); the reason
@@ -127,26 +339,22 @@ impl StageContext<'_> {
         }
     }
 
+    /// The record of a point: stored, evaluated by the executor (`done`), or run here.
     fn evaluate_one(
         &self,
         u: &[f64],
         seeds: &[u64],
         purpose: Purpose,
         data: &str,
+        done: &HashMap<String, Evaluation>,
     ) -> Result<Evaluation> {
-        let revision = crate::solver::model_revision_tag();
-        let context = match &self.data {
-            StageData::Monotonic(_) => revision,
-            // Stage-2 results depend on the stage-1 material of the scene, and on the caps.
-            StageData::Fatigue { caps, .. } => format!(
-                "{revision} {:?}{}",
-                self.scene.file.material,
-                caps.map_or(String::new(), |c| format!(" caps {c:?}"))
-            ),
-        };
-        let k = key(self.stage, u, seeds, &self.fidelity, &context);
+        let k = self.point_key(u, seeds);
         if let Some(e) = self.stored(&k, data)? {
             return Ok(e);
+        }
+        if let Some(e) = done.get(&k) {
+            self.db.append(e)?;
+            return Ok(e.clone());
         }
         let start = Instant::now();
         let mut file = self.scene.file.clone();

@@ -64,7 +64,7 @@ pub fn relative_rms(model: &[f64], data: &[f64]) -> f64 {
 }
 
 /// The data side of the monotonic misfit, computed once.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct MonotonicTarget {
     /// Strain grid.
     pub grid: Vec<f64>,

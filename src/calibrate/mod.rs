@@ -39,6 +39,7 @@ use serde::Serialize;
 
 use campaign::Campaign;
 use database::{Evaluation, Purpose, RunStore, key};
+pub use evaluate::{JobData, PointExecutor, PointJob, evaluate_job};
 use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
@@ -298,11 +299,24 @@ pub fn run_campaign(
     opts: &CalibrateOptions,
     observer: &dyn CampaignObserver,
 ) -> Result<CalibrationRun> {
+    run_campaign_with(c, db, opts, observer, None)
+}
+
+/// [`run_campaign`], with the DEM evaluations of each batch (design, infill, optimum,
+/// confirmation) that the database does not hold handed to `executor` (a cluster) instead
+/// of run here. P_ult of the stage-2 packings is measured here.
+pub fn run_campaign_with(
+    c: &Campaign,
+    db: &dyn RunStore,
+    opts: &CalibrateOptions,
+    observer: &dyn CampaignObserver,
+    executor: Option<&dyn PointExecutor>,
+) -> Result<CalibrationRun> {
     let start = Instant::now();
     let fidelity = fidelity_label(c);
     let target = MonotonicTarget::new(&c.curves);
     let one = run_stage(
-        &monotonic_stage(c, db, &fidelity, &target, opts.targets.0),
+        &monotonic_stage(c, db, &fidelity, &target, opts.targets.0, executor),
         observer,
     )?;
     let m = &c.file.monotonic;
@@ -322,6 +336,7 @@ pub fn run_campaign(
             &stage1_values,
             opts.targets.1,
             observer,
+            executor,
         )?;
         // The calibrated material also goes into the monotonic scene.
         calibrated_scene.file.fatigue = t.calibrated.file.fatigue.clone();
@@ -368,6 +383,7 @@ fn monotonic_stage<'a>(
     fidelity: &str,
     target: &'a MonotonicTarget,
     target_misfit: f64,
+    executor: Option<&'a dyn PointExecutor>,
 ) -> StageSpec<'a> {
     let m = &c.file.monotonic;
     let d = m.parameters.len();
@@ -386,6 +402,7 @@ fn monotonic_stage<'a>(
             fidelity: fidelity.to_string(),
             db,
             data: StageData::Monotonic(target),
+            executor,
         },
         plan: SearchPlan {
             dims: d,
@@ -425,6 +442,7 @@ fn fatigue_stage(
     stage1_values: &[(String, f64)],
     target_misfit: f64,
     observer: &dyn CampaignObserver,
+    executor: Option<&dyn PointExecutor>,
 ) -> Result<FatigueStageRun> {
     let m = &c.file.monotonic;
     let st = &f.stage;
@@ -494,6 +512,7 @@ fn fatigue_stage(
                 ultimate: &ult,
                 caps: caps.as_deref(),
             },
+            executor,
         },
         plan: SearchPlan {
             dims: d,

@@ -1,17 +1,26 @@
-//! `cemdem calibrate <campaign.toml> --out <dir> [--resume] [--fresh] [--direct-nelder-mead]`.
+//! `cemdem calibrate <campaign.toml> --out <dir> [--resume] [--fresh] [--direct-nelder-mead]
+//! [--backend slurm …]`.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::backend::{ArrayRun, BackendArgs, absolute, check_complete, run_array};
 use crate::calibrate::campaign::Campaign;
+use crate::calibrate::database::Evaluation;
 use crate::calibrate::direct::{self, direct_nelder_mead};
-use crate::calibrate::{CalibrateOptions, CampaignObserver, run_campaign};
+use crate::calibrate::{
+    CalibrateOptions, CampaignObserver, PointExecutor, PointJob, evaluate_job, run_campaign_with,
+};
 use crate::error::{Error, InputError};
 use crate::output::calibration::{write_direct_report, write_outputs};
 use crate::output::run_database::RunDatabase;
+use crate::output::slurm::{
+    read_batch, read_point_result, slurm_dir, write_batch, write_point_result,
+};
 
 /// Arguments of `cemdem calibrate`.
 #[derive(Debug, Args)]
@@ -48,6 +57,77 @@ pub struct CalibrateArgs {
     /// surrogate search's own budget).
     #[arg(long, value_parser = clap::value_parser!(u64).range(2..=10_000))]
     pub direct_budget: Option<u64>,
+    /// Where the DEM runs of each batch go (this machine, or one Slurm job array per batch).
+    #[command(flatten)]
+    pub backend: BackendArgs,
+    /// The batch file of an array task (what the batch script passes).
+    #[arg(long, hide = true)]
+    pub batch_file: Option<PathBuf>,
+}
+
+/// What a `--dry-run` calibration stops with after writing its first batch script.
+const DRY_RUN: &str = "dry run: batch script written (not submitted): ";
+
+/// The DEM evaluations of each batch as one Slurm array: one task per point.
+struct SlurmPoints<'a> {
+    a: &'a CalibrateArgs,
+}
+
+impl PointExecutor for SlurmPoints<'_> {
+    fn run(&self, jobs: &[PointJob]) -> crate::error::Result<HashMap<String, Evaluation>> {
+        let a = self.a;
+        let dir = slurm_dir(&a.out)?;
+        let batch = write_batch(&dir, jobs)?;
+        // Records a task left (also those of an array a killed driver waited for) count.
+        let missing = || -> Vec<usize> {
+            (0..jobs.len())
+                .filter(|&k| read_point_result(&dir, &jobs[k].key).is_none())
+                .collect()
+        };
+        let command = vec![
+            "calibrate".to_string(),
+            absolute(&a.campaign),
+            "--out".into(),
+            absolute(&a.out),
+            "--threads".into(),
+            a.backend.cpus_per_task.to_string(),
+            "--batch-file".into(),
+            batch.display().to_string(),
+            "--task".into(),
+        ];
+        if let ArrayRun::DryRun(p) =
+            run_array(&a.out, "calibrate", true, &a.backend, &missing, command)?
+        {
+            return Err(Error::Cluster(format!("{DRY_RUN}{}", p.display())));
+        }
+        check_complete(&a.out, &missing(), &|k| {
+            jobs.get(k).map_or(String::new(), |j| {
+                format!("{} point, {:?}", j.stage, j.purpose)
+            })
+        })?;
+        Ok(jobs
+            .iter()
+            .filter_map(|j| read_point_result(&dir, &j.key).map(|e| (j.key.clone(), e)))
+            .collect())
+    }
+}
+
+/// One array task: evaluates point `task` of the batch file into `slurm/points/`.
+fn task(a: &CalibrateArgs, task: usize) -> Result<(), Error> {
+    a.backend.check_fault(task)?;
+    let Some(file) = &a.batch_file else {
+        return Err(super::args::bad("--task", task, "only with --batch-file"));
+    };
+    let jobs = read_batch(file)?;
+    let job = jobs.get(task).ok_or_else(|| {
+        super::args::bad(
+            "--task",
+            task,
+            &format!("0 to {}", jobs.len().saturating_sub(1)),
+        )
+    })?;
+    let e = crate::cli::with_threads(a.threads, || evaluate_job(job))??;
+    write_point_result(&slurm_dir(&a.out)?, &e)
 }
 
 /// One progress bar per stage, and notes printed above them.
@@ -106,6 +186,9 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
     super::args::number("--target", a.target, 0.0, 10.0, true)?;
     super::args::number("--fatigue-target", a.fatigue_target, 0.0, 10.0, true)?;
     super::args::count("--direct-starts", a.direct_starts as u64, 1, 100)?;
+    if let Some(t) = a.backend.task {
+        return task(a, t);
+    }
     let campaign = Campaign::load(&a.campaign)?;
     if a.resume && !a.out.join("evaluations.jsonl").exists() {
         return Err(InputError {
@@ -123,8 +206,22 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
     };
     let out = a.out.clone();
     let db = RunDatabase::open(&out, a.fresh)?;
+    let slurm = SlurmPoints { a };
+    let executor: Option<&dyn PointExecutor> = if a.backend.slurm() {
+        a.backend.options()?;
+        Some(&slurm)
+    } else {
+        None
+    };
     crate::cli::with_threads(a.threads, || -> Result<(), Error> {
-        let run = run_campaign(&campaign, &db, &opts, &bar)?;
+        let run = match run_campaign_with(&campaign, &db, &opts, &bar, executor) {
+            Err(Error::Cluster(m)) if m.starts_with(DRY_RUN) => {
+                bar.finish();
+                println!("{}", &m["dry run: ".len()..]);
+                return Ok(());
+            }
+            r => r?,
+        };
         bar.finish();
         let files = write_outputs(&run, &campaign, &out)?;
         crate::output::bundle::write_index(

@@ -81,6 +81,10 @@ impl RunStore for RunDatabase {
         e
     }
 
+    fn contains(&self, key: &str) -> bool {
+        self.by_key.contains_key(key)
+    }
+
     fn append(&self, e: &Evaluation) -> Result<()> {
         self.mark_used(e);
         let mut line = serde_json::to_string(e)?;

@@ -85,3 +85,43 @@ pub fn clear_status(dir: &Path) -> Result<()> {
         Err(e) => Err(Error::io(&p, e)),
     }
 }
+
+/// Writes the point jobs of one calibration batch as `batch_<fingerprint>.json` (the same
+/// name when a resumed campaign asks for the same batch again) and returns its path.
+pub fn write_batch(dir: &Path, jobs: &[crate::calibrate::PointJob]) -> Result<PathBuf> {
+    let mut f = crate::fingerprint::Fingerprint::new();
+    for j in jobs {
+        f = f.text(&j.key);
+    }
+    let path = dir.join(format!("batch_{}.json", f.hex()));
+    write_file_atomic(&path, serde_json::to_string(jobs)?.as_bytes())?;
+    Ok(path)
+}
+
+/// The point jobs of a batch file.
+pub fn read_batch(path: &Path) -> Result<Vec<crate::calibrate::PointJob>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::Record {
+        file: path.display().to_string(),
+        message: format!("not a batch of point jobs of this version: {e}"),
+    })
+}
+
+fn point_path(dir: &Path, key: &str) -> PathBuf {
+    dir.join("points").join(format!("{key}.json"))
+}
+
+/// Keeps the record an array task evaluated (`points/<key>.json`, atomically).
+pub fn write_point_result(dir: &Path, e: &crate::calibrate::database::Evaluation) -> Result<()> {
+    let p = point_path(dir, &e.key);
+    if let Some(parent) = p.parent() {
+        std::fs::create_dir_all(parent).map_err(|err| Error::io(parent, err))?;
+    }
+    write_file_atomic(&p, serde_json::to_string(e)?.as_bytes())
+}
+
+/// The record an array task left for `key`, if any.
+pub fn read_point_result(dir: &Path, key: &str) -> Option<crate::calibrate::database::Evaluation> {
+    let text = std::fs::read_to_string(point_path(dir, key)).ok()?;
+    serde_json::from_str(&text).ok()
+}

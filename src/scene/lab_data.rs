@@ -40,7 +40,7 @@ impl FlexuralCurve {
 }
 
 /// One modulus-degradation curve, as modulus ratios E_N / E_first.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DegradationCurve {
     /// File it came from.
     pub file: String,
