@@ -434,6 +434,9 @@ struct FatigueStageRun {
 /// material; P_ult of every packing first (from the store, or a monotonic DEM run).
 ///
 /// Long because stage 2 first runs P_ult on every packing and builds its caps and noise scale.
+// Each argument is one input of the stage (campaign, data, store, fidelity, stage-1 result,
+// target, observer, executor); a struct would only rename them.
+#[allow(clippy::too_many_arguments)]
 fn fatigue_stage(
     c: &Campaign,
     f: &campaign::FatigueData,
