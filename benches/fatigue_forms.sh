@@ -13,6 +13,8 @@
 #   bash benches/fatigue_forms.sh [out-dir] [variant ...]
 #       (default reports/fatigue_forms, every variant)
 #   SR=0.9 SEEDS="1 3" bash benches/fatigue_forms.sh /tmp/f90 damage_only
+#   SCENE=data/scenes/quick_cyclic.toml bash benches/fatigue_forms.sh reports/fatigue_forms_quick
+#       (the half-size beam; each run measures P_ult of its packing first)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-reports/fatigue_forms}
@@ -22,6 +24,9 @@ bin=${CEMDEM:-target/release/cemdem}
 sr=${SR:-0.77}
 seeds=${SEEDS:-1 2 3}
 jobs=${JOBS:-2}
+scene_src=${SCENE:-data/scenes/four_point_cyclic.toml}
+full=false
+[ "$scene_src" = data/scenes/four_point_cyclic.toml ] && full=true
 
 # name: stress_intensity displacement criterion [off: the plain damage–plasticity law]
 declare -A VARIANTS=(
@@ -55,13 +60,17 @@ for name in "${names[@]}"; do
         [ -f "$dir/summary.json" ] && continue
         mkdir -p "$out/$name"
         scene=$out/$name/seed$s.toml
-        [ -n "${PULT[$s]:-}" ] || { echo "no P_ult for packing $s" >&2; exit 2; }
+        pult=""
+        if $full; then
+            [ -n "${PULT[$s]:-}" ] || { echo "no P_ult for packing $s" >&2; exit 2; }
+            pult="\nultimate_load_n = ${PULT[$s]}"
+        fi
         sed -e "s|\"../gradings/|\"$grading|" \
             -e "s|^seed = 1|seed = $s|" \
-            -e "s|^stress_ratio = 0.77|stress_ratio = $sr\nultimate_load_n = ${PULT[$s]}|" \
+            -e "s|^stress_ratio = 0.77|stress_ratio = $sr$pult|" \
             -e "s|^omega = 0.84|omega = 0.84\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
-            data/scenes/four_point_cyclic.toml >"$scene"
+            "$scene_src" >"$scene"
         tasks+=("$scene $dir")
     done
 done
