@@ -78,10 +78,15 @@ impl PointExecutor for SlurmPoints<'_> {
         let a = self.a;
         let dir = slurm_dir(&a.out)?;
         let batch = write_batch(&dir, jobs)?;
-        // Records a task left (also those of an array a killed driver waited for) count.
+        // Records a task left (also those of an array a killed driver waited for) count, if
+        // they were made against these data.
+        let result = |j: &PointJob| {
+            read_point_result(&dir, &j.key)
+                .filter(|e| e.data.as_deref() == Some(j.data_fingerprint.as_str()))
+        };
         let missing = || -> Vec<usize> {
             (0..jobs.len())
-                .filter(|&k| read_point_result(&dir, &jobs[k].key).is_none())
+                .filter(|&k| result(&jobs[k]).is_none())
                 .collect()
         };
         let command = vec![
@@ -107,7 +112,7 @@ impl PointExecutor for SlurmPoints<'_> {
         })?;
         Ok(jobs
             .iter()
-            .filter_map(|j| read_point_result(&dir, &j.key).map(|e| (j.key.clone(), e)))
+            .filter_map(|j| result(j).map(|e| (j.key.clone(), e)))
             .collect())
     }
 }
