@@ -25,6 +25,7 @@ if ! sinfo -h >/dev/null 2>&1; then
     bash scripts/local-slurm.sh start >/dev/null
     export SLURM_CONF=${CEMDEM_SLURM_DIR:-/tmp/cemdem-slurm}/slurm.conf
     trap 'bash scripts/local-slurm.sh stop' EXIT
+    trap 'exit 130' INT TERM
 fi
 cores=$(nproc)
 runs=$((samples * $(echo "$ratios" | tr ',' '\n' | wc -l)))

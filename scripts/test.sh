@@ -28,5 +28,6 @@ if ! sinfo -h >/dev/null 2>&1 && { [ "$(id -u)" -eq 0 ] || [ -n "$SUDO" ]; }; th
   bash scripts/local-slurm.sh start
   export SLURM_CONF=${CEMDEM_SLURM_DIR:-/tmp/cemdem-slurm}/slurm.conf
   trap 'bash scripts/local-slurm.sh stop' EXIT
+  trap 'exit 130' INT TERM
 fi
 cargo test "$@"
