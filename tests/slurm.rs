@@ -179,17 +179,9 @@ fn a_failed_task_is_recorded_and_resume_submits_only_it() {
     }
     let local = local_ensemble("fail");
     let out = out_dir("fail");
-    // Task 2 exits non-zero on its "bad node" (the variable reaches the tasks through
-    // sbatch's default --export=ALL).
-    let o = ensemble(&out, &SLURM)
-        .env("CEMDEM_FAULT_TASK", "2")
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("task 2 (member 2) failed with exit status 1"),
-        "{err}"
+    fails_at_task_2(
+        ensemble(&out, &SLURM),
+        "task 2 (member 2) failed with exit status 1",
     );
     let status: serde_json::Value =
         serde_json::from_str(&read(out.join("slurm/status.json"))).unwrap();
@@ -211,6 +203,15 @@ fn a_failed_task_is_recorded_and_resume_submits_only_it() {
     }
     assert!(!out.join("slurm/status.json").exists());
     same_as_local(&out, &local);
+}
+
+/// Runs `c` with task 2 failing on its "bad node" (the variable reaches the tasks through
+/// sbatch's default --export=ALL); asserts that the driver fails and names it with `says`.
+fn fails_at_task_2(mut c: Command, says: &str) {
+    let o = c.env("CEMDEM_FAULT_TASK", "2").output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(says), "{err}");
 }
 
 /// Polls until `f` holds (or panics after a minute).
@@ -412,15 +413,9 @@ fn a_calibration_through_slurm_gives_the_local_summary_and_resumes_a_failed_batc
     // Point 2 of the design batch fails: the campaign stops, the other points' records are
     // kept, and the resumed campaign submits only that point, then goes on batch by batch.
     let out = d.join("slurm");
-    let o = calibrate(&camp, &out, &SLURM)
-        .env("CEMDEM_FAULT_TASK", "2")
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("task 2 (monotonic point, Design) failed"),
-        "{err}"
+    fails_at_task_2(
+        calibrate(&camp, &out, &SLURM),
+        "task 2 (monotonic point, Design) failed",
     );
     assert_eq!(tasks_of(&submissions(&out)[0]), [0, 1, 2, 3]);
     ok(

@@ -38,12 +38,7 @@ impl MemberFiles {
 impl MemberFiles {
     /// Removes the stored run of a member, if any (a fresh, non-resumed cluster run).
     pub fn remove(&self, index: usize, sr: Option<f64>) -> Result<()> {
-        let p = self.path(index, sr);
-        match std::fs::remove_file(&p) {
-            Ok(()) => Ok(()),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-            Err(e) => Err(Error::io(&p, e)),
-        }
+        super::files::remove_if_exists(&self.path(index, sr))
     }
 }
 

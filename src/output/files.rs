@@ -21,6 +21,15 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     f.write_all(bytes).map_err(|e| Error::io(path, e))
 }
 
+/// Removes a file; a file that is not there is not an error.
+pub fn remove_if_exists(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(path, e)),
+    }
+}
+
 /// Writes bytes to `<path>.tmp`, syncs it, then renames it over `path`: a reader (or a
 /// resumed run after a kill) sees either the old file or the complete new one.
 pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

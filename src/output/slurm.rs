@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::files::{write_file_atomic, write_json};
+use super::files::{remove_if_exists, write_file_atomic, write_json};
 use crate::cluster::{Submission, TaskOutcome};
 use crate::error::{Error, Result};
 
@@ -50,12 +50,7 @@ pub fn record_submission(dir: &Path, s: &Submission) -> Result<()> {
 /// outcome read later belongs to the new attempt.
 pub fn clear_statuses(dir: &Path, tasks: &[usize]) -> Result<()> {
     for t in tasks {
-        let p = dir.join(format!("task_{t}.rc"));
-        match std::fs::remove_file(&p) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(Error::io(&p, e)),
-        }
+        remove_if_exists(&dir.join(format!("task_{t}.rc")))?;
     }
     Ok(())
 }
@@ -78,12 +73,7 @@ pub fn write_status(dir: &Path, missing: &[MissingTask]) -> Result<()> {
 
 /// Removes a `status.json` of an earlier attempt (after a run that completed).
 pub fn clear_status(dir: &Path) -> Result<()> {
-    let p = dir.join("status.json");
-    match std::fs::remove_file(&p) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Error::io(&p, e)),
-    }
+    remove_if_exists(&dir.join("status.json"))
 }
 
 /// Writes the point jobs of one calibration batch as `batch_<fingerprint>.json` (the same

@@ -68,12 +68,7 @@ impl SnPointFiles {
 
     /// Removes the stored test at `sr`, if any.
     pub fn remove(&self, sr: f64) -> Result<()> {
-        let p = self.path(sr);
-        match std::fs::remove_file(&p) {
-            Ok(()) => Ok(()),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-            Err(e) => Err(Error::io(&p, e)),
-        }
+        super::files::remove_if_exists(&self.path(sr))
     }
 }
 
