@@ -15,6 +15,8 @@
 #   SR=0.9 SEEDS="1 3" bash benches/fatigue_forms.sh /tmp/f90 damage_only
 #   SCENE=data/scenes/quick_cyclic.toml bash benches/fatigue_forms.sh reports/fatigue_forms_quick
 #       (the half-size beam; each run measures P_ult of its packing first)
+#   PARIS_M=8 PARIS_C=4.7e-35 SCENE=… bash benches/fatigue_forms.sh /tmp/m8 damage_only
+#       (another Paris exponent and coefficient than the scene's 1.2 and 1.8e-11)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-reports/fatigue_forms}
@@ -25,6 +27,8 @@ sr=${SR:-0.77}
 seeds=${SEEDS:-1 2 3}
 jobs=${JOBS:-2}
 scene_src=${SCENE:-data/scenes/four_point_cyclic.toml}
+paris_m=${PARIS_M:-1.2}
+paris_c=${PARIS_C:-1.8e-11}
 full=false
 [ "$scene_src" = data/scenes/four_point_cyclic.toml ] && full=true
 
@@ -68,6 +72,8 @@ for name in "${names[@]}"; do
         sed -e "s|\"../gradings/|\"$grading|" \
             -e "s|^seed = 1|seed = $s|" \
             -e "s|^stress_ratio = 0.77|stress_ratio = $sr$pult|" \
+            -e "s|^paris_c = 1.8e-11|paris_c = $paris_c|" \
+            -e "s|^paris_m = 1.2|paris_m = $paris_m|" \
             -e "s|^omega = 0.84|omega = 0.84\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
             "$scene_src" >"$scene"

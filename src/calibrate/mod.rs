@@ -44,7 +44,7 @@ use evaluate::{StageContext, StageData};
 use misfit::MonotonicTarget;
 use params::Parameter;
 use pivot::{ParisPivot, RidgePoint, paris_indices, paris_pivot};
-use posterior::{Marginal, Posterior, is_identifiable, noise_scale};
+use posterior::{Bound, Marginal, Posterior, is_identifiable, noise_scale, on_bound};
 use stage::{SearchOutcome, SearchPlan, SurrogateKind};
 
 use crate::ensemble::member_seed;
@@ -81,10 +81,16 @@ pub struct FittedParameter {
     /// Posterior sd in the unit cube (uniform: 0.289).
     pub sd_unit: f64,
     /// Posterior sd of ln(value), about the relative sd: how closely the data pin the value,
-    /// whatever the bounds (0.1: to about ±10 %). `None` for a parameter whose bounds reach 0
-    /// or below.
+    /// whatever the bounds (0.1: to about ±10 %). For a parameter whose bounds reach 0 or
+    /// below, the posterior sd over |posterior mean| (`None` if that mean is 0).
     pub relative_sd: Option<f64>,
-    /// False when the data given hardly constrain it (posterior sd ≥ 0.2 in the unit cube).
+    /// The bound the calibrated value lies on (within 2 % of the search range), if any: the
+    /// data may want a value beyond it.
+    pub on_bound: Option<Bound>,
+    /// What to do about a value on a bound: the bound to widen, and a value to widen it to.
+    pub advice: Option<String>,
+    /// True when the data pin the value: `relative_sd` below 0.2 and the value not on a
+    /// bound ([`posterior::is_identifiable`]).
     pub identifiable: bool,
     /// The value the twin data were generated with, if the campaign states it.
     pub true_value: Option<f64>,
@@ -605,6 +611,27 @@ fn pivot(
     )
 }
 
+/// The advice for a value on bound `b` of `p`: widen that bound by the range's own width (a
+/// factor of upper/lower for a log scale; a positive lower bound at most to half of it).
+fn widen_advice(p: &Parameter, b: Bound) -> String {
+    let (which, to) = match (b, p.scale) {
+        (Bound::Lower, params::Scale::Log) => ("lower", p.lower * p.lower / p.upper),
+        (Bound::Upper, params::Scale::Log) => ("upper", p.upper * p.upper / p.lower),
+        // A positive lower bound is not widened past 0 (half of it instead).
+        (Bound::Lower, params::Scale::Linear) => {
+            let to = p.lower - (p.upper - p.lower);
+            ("lower", if p.lower > 0.0 && to <= 0.0 { 0.5 * p.lower } else { to })
+        }
+        (Bound::Upper, params::Scale::Linear) => ("upper", p.upper + (p.upper - p.lower)),
+    };
+    let at = if which == "lower" { p.lower } else { p.upper };
+    format!(
+        "{} is on its {which} bound ({at:.4e}): the data may want a value beyond it; widen the \
+         {which} bound (for example to {to:.4e}) where the material allows, and run again",
+        p.name
+    )
+}
+
 fn summarise(
     s: &SearchOutcome,
     confirm: &Evaluation,
@@ -627,9 +654,19 @@ fn summarise(
                 let value = p.value(u);
                 let true_value = p.truth;
                 // Precision independent of the bounds: the posterior sd of ln(value).
-                let relative_sd = (p.lower > 0.0)
-                    .then(|| post.covariance_of(&|x| p.value(x[k]).ln(), &|x| p.value(x[k]).ln()))
-                    .map(f64::sqrt);
+                let relative_sd = if p.lower > 0.0 {
+                    Some(
+                        post.covariance_of(&|x| p.value(x[k]).ln(), &|x| p.value(x[k]).ln())
+                            .sqrt(),
+                    )
+                } else {
+                    let mean = post.mean_of(&|x| p.value(x[k]));
+                    let sd = post
+                        .covariance_of(&|x| p.value(x[k]), &|x| p.value(x[k]))
+                        .sqrt();
+                    (mean != 0.0).then(|| sd / mean.abs())
+                };
+                let bound = on_bound(u);
                 FittedParameter {
                     name: p.name.clone(),
                     value,
@@ -637,7 +674,9 @@ fn summarise(
                     range95: (p.value(m.range95_unit.0), p.value(m.range95_unit.1)),
                     sd_unit: m.sd_unit,
                     relative_sd,
-                    identifiable: is_identifiable(m),
+                    on_bound: bound,
+                    advice: bound.map(|b| widen_advice(p, b)),
+                    identifiable: is_identifiable(relative_sd, bound),
                     true_value,
                     relative_error: true_value.map(|t| (value - t) / t),
                 }
@@ -680,5 +719,30 @@ fn summarise(
         dem_runs_to_target: to_target,
         target_misfit: target,
         failed_points: s.evaluations.iter().filter(|e| e.misfit.is_none()).count(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn advice_widens_the_bound_the_value_is_on() {
+        let p = Parameter {
+            name: "cohesion_kpa".into(),
+            lower: 30.0,
+            upper: 300.0,
+            scale: params::Scale::Log,
+            also: vec![],
+            truth: None,
+        };
+        let up = widen_advice(&p, Bound::Upper);
+        assert!(up.contains("upper bound (3.0000e2)") && up.contains("3.0000e3"), "{up}");
+        let lin = Parameter {
+            scale: params::Scale::Linear,
+            ..p
+        };
+        let low = widen_advice(&lin, Bound::Lower);
+        assert!(low.contains("lower bound (3.0000e1)") && low.contains("1.5000e1"), "{low}");
     }
 }

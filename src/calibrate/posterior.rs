@@ -173,10 +173,42 @@ pub fn noise_scale(expected: Option<f64>, optimum: Option<f64>, floor: f64) -> f
         .max(floor)
 }
 
-/// Whether the data constrain a parameter: its posterior sd in the unit cube is below 0.2 (a
-/// uniform over the bounds has 0.289).
-pub fn is_identifiable(m: &Marginal) -> bool {
-    m.sd_unit < 0.2
+/// Relative posterior sd below which the data are said to pin a parameter: 0.2, about ±20 %.
+pub const IDENTIFIABLE_RELATIVE_SD: f64 = 0.2;
+
+/// Fraction of the search range (in the unit cube) within which a calibrated value counts as
+/// on its bound.
+pub const BOUND_MARGIN: f64 = 0.02;
+
+/// Which bound a calibrated unit coordinate lies on (within [`BOUND_MARGIN`] of the range),
+/// if any.
+pub fn on_bound(u: f64) -> Option<Bound> {
+    if u <= BOUND_MARGIN {
+        Some(Bound::Lower)
+    } else if u >= 1.0 - BOUND_MARGIN {
+        Some(Bound::Upper)
+    } else {
+        None
+    }
+}
+
+/// A bound of a parameter's search range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bound {
+    /// The lower bound.
+    Lower,
+    /// The upper bound.
+    Upper,
+}
+
+/// Whether the data pin a parameter: its relative posterior sd (of ln value, or sd/|mean|
+/// for a parameter whose range reaches 0) is below [`IDENTIFIABLE_RELATIVE_SD`], and its
+/// calibrated value is not on a bound (there the posterior is cut by the bound, and the
+/// value is the bound's, not the data's). The rule does not depend on how wide the bounds
+/// are.
+pub fn is_identifiable(relative_sd: Option<f64>, bound: Option<Bound>) -> bool {
+    bound.is_none() && relative_sd.is_some_and(|r| r < IDENTIFIABLE_RELATIVE_SD)
 }
 
 #[cfg(test)]
@@ -184,17 +216,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn identifiability_is_a_narrow_marginal() {
-        let narrow = Marginal {
-            mean_unit: 0.5,
-            sd_unit: 0.05,
-            range95_unit: (0.4, 0.6),
-        };
-        assert!(is_identifiable(&narrow));
-        let flat = Marginal {
-            sd_unit: 0.289,
-            ..narrow
-        };
-        assert!(!is_identifiable(&flat));
+    fn identifiability_is_a_small_relative_sd_off_the_bounds() {
+        assert!(is_identifiable(Some(0.1), None));
+        assert!(!is_identifiable(Some(0.3), None));
+        assert!(!is_identifiable(None, None));
+        // Pinned, but by a bound: not the data's value.
+        assert!(!is_identifiable(Some(0.05), Some(Bound::Upper)));
+        assert_eq!(on_bound(0.0), Some(Bound::Lower));
+        assert_eq!(on_bound(0.019), Some(Bound::Lower));
+        assert_eq!(on_bound(0.5), None);
+        assert_eq!(on_bound(0.981), Some(Bound::Upper));
+        assert_eq!(on_bound(0.97), None);
     }
 }

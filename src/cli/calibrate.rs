@@ -246,10 +246,10 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                     p.value,
                     p.range95.0,
                     p.range95.1,
-                    if p.identifiable {
-                        ""
-                    } else {
-                        "  NOT IDENTIFIABLE from these data"
+                    match (p.on_bound, p.identifiable) {
+                        (Some(_), _) => "  ON A BOUND",
+                        (None, true) => "",
+                        (None, false) => "  NOT IDENTIFIABLE from these data",
                     },
                     p.true_value
                         .map(|t| format!(
@@ -258,6 +258,9 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                         ))
                         .unwrap_or_default()
                 );
+                if let Some(advice) = &p.advice {
+                    println!("    {advice}");
+                }
             }
             if let Some(v) = &st.paris_pivot {
                 println!(

@@ -6,7 +6,10 @@
 //! caller may supply from a cache because it is the expensive one. The resolution knob
 //! changes the packing, so single runs would compare microstructures rather than resolutions:
 //! it runs a small ensemble per level and reports the difference of ensemble means with its
-//! standard error. The cycle-jump study of cyclic scenes is in [`cycle_jump`].
+//! standard error. The stress-scale knob checks the invariance the calibration relies on:
+//! E0, σt0 and C0 (and every stiffness that follows E0) times λ should leave the
+//! displacement response unchanged and scale every stress by λ, so its outcomes are divided
+//! by λ before they are compared. The cycle-jump study of cyclic scenes is in [`cycle_jump`].
 
 pub mod cycle_jump;
 
@@ -31,6 +34,9 @@ pub enum MonotonicKnob {
     Resolution,
     /// `numerics.mass_floor_diameter_mm` (selective mass scaling of the small discs).
     MassFloor,
+    /// Stress scale λ: `contact_modulus_gpa`, `tensile_strength_kpa` and `cohesion_kpa`
+    /// times λ (the disc density unchanged); stresses are compared divided by λ.
+    StressScale,
 }
 
 impl MonotonicKnob {
@@ -45,6 +51,7 @@ impl MonotonicKnob {
             Self::Resolution => (vec![4.0, 3.0], 2.0),
             // The reference is the unscaled beam.
             Self::MassFloor => (vec![1.5, 2.0, 3.0, 4.0], 0.0),
+            Self::StressScale => (vec![0.1, 10.0], 1.0),
         }
     }
 
@@ -56,6 +63,7 @@ impl MonotonicKnob {
             Self::Damping => "damping",
             Self::Resolution => "filler_diameter_mm",
             Self::MassFloor => "mass_floor_diameter_mm",
+            Self::StressScale => "stress_scale",
         }
     }
 
@@ -74,8 +82,23 @@ impl MonotonicKnob {
             Self::Damping => s.file.numerics.damping = v,
             Self::Resolution => s.file.specimen.filler_diameter_mm = v,
             Self::MassFloor => s.file.numerics.mass_floor_diameter_mm = v,
+            Self::StressScale => {
+                let m = &mut s.file.material;
+                m.contact_modulus_gpa *= v;
+                m.tensile_strength_kpa *= v;
+                m.cohesion_kpa *= v;
+            }
         }
         s
+    }
+
+    /// The factor an outcome's stresses are divided by before they are compared: λ for the
+    /// stress scale, 1 otherwise.
+    pub fn stress_divisor(self, v: f64) -> f64 {
+        match self {
+            Self::StressScale => v,
+            _ => 1.0,
+        }
     }
 }
 
@@ -152,11 +175,13 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
         .first()
         .ok_or_else(|| Error::internal("a study setting with no runs"))?;
     let dims = first.rig.dims();
+    let k = knob.stress_divisor(v);
+    let scaled = |(m, se): (f64, f64)| (m / k, se / k);
     Ok(Outcome {
         setting: v,
         wall_s: stat(&|r| r.summary.wall_s).0,
-        strength: stat(&|r| r.summary.flexural_strength_mpa),
-        modulus: stat(&|r| r.summary.flexural_modulus_mpa),
+        strength: scaled(stat(&|r| r.summary.flexural_strength_mpa)),
+        modulus: scaled(stat(&|r| r.summary.flexural_modulus_mpa)),
         strain: stat(&|r| r.summary.strain_at_peak),
         curve: first
             .result
@@ -165,7 +190,7 @@ pub fn outcome(knob: MonotonicKnob, scene: &Scene, v: f64, samples: usize) -> Re
             .map(|c| {
                 (
                     dims.flexural_strain(c.deflection),
-                    dims.flexural_stress(c.load) * 1e-6,
+                    dims.flexural_stress(c.load) * 1e-6 / k,
                 )
             })
             .collect(),
