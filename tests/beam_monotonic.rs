@@ -202,3 +202,38 @@ fn a_handover_to_explicit_dynamics_continues_the_curve() {
         run.result.peak_load
     );
 }
+
+/// The stress-scale invariance the calibration's closed-form λ relies on: E0, σt0 and C0
+/// times λ = 4, the roller speed times 2 and the ramp halved (all exact in binary) give the
+/// same steps and deflections with every load times 4, to the last bit, explicit and
+/// quasi-static. At the scene's roller speed the same material scaling is a faster test
+/// relative to the waves, and the curve moves.
+#[test]
+fn stresses_scale_with_the_material_at_the_same_dimensionless_loading_rate() {
+    use cemdem::study::MonotonicKnob;
+    for (scene, explicit) in [
+        (
+            Scene::load(Path::new("data/scenes/small_monotonic.toml")).expect("scene loads"),
+            true,
+        ),
+        (quasi_static("data/scenes/small_monotonic.toml"), false),
+    ] {
+        let a = run_scene(&scene, 1).result;
+        let b = run_scene(&MonotonicKnob::StressScale.apply(&scene, 4.0), 1).result;
+        assert_eq!(a.curve.len(), b.curve.len());
+        for (p, q) in a.curve.iter().zip(&b.curve) {
+            assert_eq!((p.step, p.deflection), (q.step, q.deflection));
+            assert_eq!(4.0 * p.load, q.load, "step {}", p.step);
+        }
+        if !explicit {
+            continue;
+        }
+        let c = run_scene(&MonotonicKnob::StressScaleFixedSpeed.apply(&scene, 0.25), 1).result;
+        assert!(
+            (c.peak_load * 4.0 / a.peak_load - 1.0).abs() > 0.01,
+            "fixed speed: peak {} against {}",
+            c.peak_load * 4.0,
+            a.peak_load
+        );
+    }
+}

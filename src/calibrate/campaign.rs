@@ -45,6 +45,12 @@ pub struct MonotonicStage {
     /// Fresh packings (seeds never used before) that confirm the final parameters.
     #[serde(default = "three")]
     pub confirm_specimens: usize,
+    /// `fit` (the default): when E0, σt0 and C0 are all free, every DEM run is made at the
+    /// scene's E0 and the stress scale is fitted to each run in closed form, so the search
+    /// has one dimension fewer (`src/calibrate/scale.rs`); `off`: every parameter is
+    /// searched with the DEM.
+    #[serde(default)]
+    pub stress_scale: super::scale::StressScaleMode,
 }
 
 impl MonotonicStage {

@@ -29,6 +29,9 @@ pub enum Purpose {
     Direct,
 }
 
+/// The feature holding a stage-1 point's fitted stress scale λ ([`super::scale`]).
+pub const STRESS_SCALE: &str = "stress_scale";
+
 /// One evaluated parameter point.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Evaluation {
@@ -54,7 +57,9 @@ pub struct Evaluation {
     pub failures: Vec<String>,
     /// Response features (e.g. `flexural_strength_mpa` mean over the packings).
     pub features: Vec<(String, f64)>,
-    /// The model's mean curve on the misfit grid, or its lives: what the report draws.
+    /// The model's mean curve on the misfit grid, or its lives: what the report draws. In a
+    /// stage with the stress-scale reduction, the curve of the run at the reference stiffness;
+    /// the fitted material's is this times the `stress_scale` feature.
     pub curve: Vec<(f64, f64)>,
     /// Fatigue stage: every cyclic run's life and degradation record.
     #[serde(default)]
@@ -70,6 +75,22 @@ pub struct Evaluation {
     /// records, which do not depend on the data.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub data: Option<String>,
+}
+
+impl Evaluation {
+    /// The fitted stress scale λ of a stage-1 point that has one.
+    pub fn stress_scale(&self) -> Option<f64> {
+        self.features
+            .iter()
+            .find(|(k, _)| k == STRESS_SCALE)
+            .map(|(_, v)| *v)
+    }
+
+    /// The model's curve for the point's material: `curve`, times λ if it has one.
+    pub fn scaled_curve(&self) -> Vec<(f64, f64)> {
+        let l = self.stress_scale().unwrap_or(1.0);
+        self.curve.iter().map(|&(x, y)| (x, l * y)).collect()
+    }
 }
 
 /// The key of a point: the fingerprint of its stage, unit coordinates, packing seeds,

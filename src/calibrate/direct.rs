@@ -73,6 +73,8 @@ pub fn direct_nelder_mead(
         db,
         data: StageData::Monotonic(&tgt),
         executor: None,
+        // The baseline searches every parameter with the DEM.
+        scale: None,
     };
     let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 0.75)).collect();
     // The outcome is filled in as the search runs.

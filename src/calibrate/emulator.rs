@@ -10,12 +10,23 @@
 use nalgebra::DMatrix;
 
 use super::gp::Gp;
-use super::misfit::relative_rms;
+use super::misfit::{best_scale, relative_rms};
 
 /// Cumulative variance fraction the retained components must explain.
 const EXPLAINED: f64 = 0.9995;
 /// At most this many components.
 const MAX_COMPONENTS: usize = 6;
+
+/// The admissible range of the stress scale λ at a unit point.
+pub type RangeAt<'a> = dyn Fn(&[f64]) -> (f64, f64) + Sync + 'a;
+
+/// Relative RMS of `c` against `data`, at the best λ in `range` if there is one.
+fn profiled(c: &[f64], data: &[f64], range: Option<(f64, f64)>) -> f64 {
+    match range {
+        None => relative_rms(c, data),
+        Some(r) => super::misfit::scaled_relative_rms(c, data, r).0,
+    }
+}
 
 /// A fitted curve emulator.
 #[derive(Debug, Clone)]
@@ -117,12 +128,38 @@ impl CurveEmulator {
     /// Predicted misfit against `data` and its sd (linearised: the gradient of the relative
     /// RMS with respect to each component score, times that score's sd).
     pub fn misfit(&self, u: &[f64], data: &[f64]) -> (f64, f64) {
-        let (c, sds) = self.predict(u);
+        let (m, sd, _) = self.scaled_misfit(u, data, None);
+        (m, sd)
+    }
+
+    /// [`Self::misfit`] of the predicted curve times the best λ in `range`
+    /// ([`best_scale`]; `None`: λ = 1), and that λ. The sd is that of the misfit at that λ
+    /// (λ is optimal, so its own change with the curve does not move the misfit to first
+    /// order). An empty range gives an infinite misfit.
+    pub fn scaled_misfit(
+        &self,
+        u: &[f64],
+        data: &[f64],
+        range: Option<(f64, f64)>,
+    ) -> (f64, f64, f64) {
+        let (mut c, sds) = self.predict(u);
+        let lambda = match range {
+            None => 1.0,
+            Some(r) => match best_scale(&c, data, r) {
+                Some(l) => l,
+                None => return (f64::INFINITY, 0.0, f64::NAN),
+            },
+        };
+        if lambda != 1.0 {
+            for v in &mut c {
+                *v *= lambda;
+            }
+        }
         let m = relative_rms(&c, data);
         let peak = data.iter().copied().fold(0.0, f64::max);
         let k = c.len() as f64;
         if !(m > 0.0 && peak > 0.0) {
-            return (m, 0.0);
+            return (m, 0.0, lambda);
         }
         let var: f64 = self
             .basis
@@ -133,17 +170,19 @@ impl CurveEmulator {
                     .iter()
                     .zip(&self.scale)
                     .zip(c.iter().zip(data))
-                    .map(|((bj, fj), (cj, dj))| bj * fj * (cj - dj))
+                    .map(|((bj, fj), (cj, dj))| bj * fj * lambda * (cj - dj))
                     .sum::<f64>()
                     / (k * m * peak * peak);
                 (g * sd).powi(2)
             })
             .sum();
-        (m, var.sqrt())
+        (m, var.sqrt(), lambda)
     }
 
-    /// Leave-one-out misfits of the training points (closed form per component).
-    pub fn loo_misfits(&self, data: &[f64]) -> Vec<f64> {
+    /// Leave-one-out misfits of the training points (closed form per component); with
+    /// `range`, each curve times its best λ in the range at its point (as
+    /// [`Self::scaled_misfit`]).
+    pub fn loo_misfits(&self, data: &[f64], range: Option<&RangeAt<'_>>) -> Vec<f64> {
         let loo: Vec<Vec<(f64, f64)>> = self
             .gps
             .iter()
@@ -159,13 +198,14 @@ impl CurveEmulator {
                     }
                 }
                 self.apply_scale(&mut c);
-                relative_rms(&c, data)
+                profiled(&c, data, range.map(|r| r(&self.x[i])))
             })
             .collect()
     }
 
-    /// Misfits of the training curves themselves (scaled), against `data`.
-    pub fn training_misfits(&self, data: &[f64]) -> Vec<f64> {
+    /// Misfits of the training curves themselves (scaled), against `data`; `range` as in
+    /// [`Self::loo_misfits`].
+    pub fn training_misfits(&self, data: &[f64], range: Option<&RangeAt<'_>>) -> Vec<f64> {
         (0..self.x.len())
             .map(|i| {
                 // In the retained components (which explain EXPLAINED of the variance), like
@@ -177,7 +217,7 @@ impl CurveEmulator {
                     }
                 }
                 self.apply_scale(&mut c);
-                relative_rms(&c, data)
+                profiled(&c, data, range.map(|r| r(&self.x[i])))
             })
             .collect()
     }

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::database::{Evaluation, Purpose, RunStore, key};
 use super::misfit::{ModelLife, MonotonicTarget, degradation_misfit, mean_curve, sn_misfit};
 use super::params::{Parameter, apply};
+use super::scale::StressScale;
 use crate::error::{Error, InputError, Result};
 use crate::lab::run_monotonic_scene;
 use crate::scene::Scene;
@@ -38,6 +39,10 @@ pub struct StageContext<'a> {
     pub data: StageData<'a>,
     /// Where the points missing from the database are evaluated (none: here, in parallel).
     pub executor: Option<&'a dyn PointExecutor>,
+    /// The stress-scale reduction of stage 1, if it applies ([`super::scale`]): `params` are
+    /// then its reduced parameters, every run is at the scene's E0, and each point's λ is
+    /// fitted to its curve (or fixed, for a confirmation).
+    pub scale: Option<StressScale>,
 }
 
 /// Evaluates the points of a batch somewhere else (a Slurm job array), for
@@ -72,6 +77,9 @@ pub struct PointJob {
     pub data_fingerprint: String,
     /// The data.
     pub data: JobData,
+    /// The stress-scale reduction (stage 1), if the stage uses it.
+    #[serde(default)]
+    pub scale: Option<StressScale>,
 }
 
 /// The data of a [`PointJob`] (owned [`StageData`]).
@@ -158,6 +166,7 @@ pub fn evaluate_job(job: &PointJob) -> Result<Evaluation> {
         db: &NoStore,
         data,
         executor: None,
+        scale: job.scale.clone(),
     };
     let k = ctx.point_key(&job.unit, &job.seeds);
     if k != job.key {
@@ -179,6 +188,7 @@ pub fn evaluate_job(job: &PointJob) -> Result<Evaluation> {
 }
 
 /// The data a stage fits.
+#[derive(Clone, Copy)]
 pub enum StageData<'a> {
     /// Stage 1.
     Monotonic(&'a MonotonicTarget),
@@ -290,6 +300,7 @@ impl StageContext<'_> {
                     caps: caps.map(|c| c.to_vec()),
                 },
             },
+            scale: self.scale.clone(),
         }
     }
 
@@ -297,7 +308,11 @@ impl StageContext<'_> {
     fn point_key(&self, u: &[f64], seeds: &[u64]) -> String {
         let revision = crate::solver::model_revision_tag();
         let context = match &self.data {
-            StageData::Monotonic(_) => revision,
+            // A reduced point means other values than a plain one (and a fixed λ another run).
+            StageData::Monotonic(_) => match &self.scale {
+                Some(s) => format!("{revision} stress scale {s:?}"),
+                None => revision,
+            },
             // Stage-2 results depend on the stage-1 material of the scene, and on the caps.
             StageData::Fatigue { caps, .. } => format!(
                 "{revision} {:?}{}",
@@ -311,6 +326,16 @@ impl StageContext<'_> {
     /// Whether the parameters at `u` make a valid material (e.g. C0 > σt0·tan φ); the reason
     /// if not.
     pub fn feasible(&self, u: &[f64]) -> std::result::Result<(), String> {
+        if let Some(s) = &self.scale {
+            let (lo, hi) = s.lambda_range(u);
+            let admissible = lo <= hi;
+            if !admissible {
+                return Err(
+                    "no E0 within its bounds keeps both strengths within theirs at this ratio"
+                        .into(),
+                );
+            }
+        }
         let mut file = self.scene.file.clone();
         apply(&mut file, self.params, u);
         crate::scene::material_params(&file.material).map(|_| ())
@@ -370,7 +395,7 @@ impl StageContext<'_> {
             data: Some(data.to_string()),
             ..Default::default()
         };
-        if let Err(why) = crate::scene::material_params(&file.material) {
+        if let Err(why) = self.feasible(u) {
             // Not a DEM failure: the point is outside the material's valid region.
             e.failures = vec![format!("infeasible: {why}")];
             self.db.append(&e)?;
@@ -383,7 +408,13 @@ impl StageContext<'_> {
         scene.file.outputs.report_svg = false;
         scene.file.numerics.energy_balance = false;
         match &self.data {
-            StageData::Monotonic(target) => run_monotonic_point(&scene, seeds, target, &mut e),
+            StageData::Monotonic(target) => {
+                let range = self.scale.as_ref().map(|s| s.lambda_range(u));
+                run_monotonic_point(&scene, seeds, target, range, &mut e);
+                if let (Some(s), Some(l)) = (&self.scale, e.stress_scale()) {
+                    e.params = s.physical(u, l);
+                }
+            }
             StageData::Fatigue { .. } => self.run_fatigue_point(&scene, seeds, &mut e),
         }
         e.wall_s = start.elapsed().as_secs_f64();
@@ -454,8 +485,17 @@ impl StageContext<'_> {
 }
 
 /// Stage 1: the monotonic runs of a point on every packing, the misfit of their mean curve,
-/// the mean strength and modulus, and each packing's curve, into `e`.
-fn run_monotonic_point(scene: &Scene, seeds: &[u64], target: &MonotonicTarget, e: &mut Evaluation) {
+/// the mean strength and modulus, and each packing's curve, into `e`. With a range of the
+/// stress scale λ, the misfit is that of the mean curve times the best λ in it; the curves
+/// and features stay those of the run (at the reference stiffness), and λ is the feature
+/// `stress_scale`.
+fn run_monotonic_point(
+    scene: &Scene,
+    seeds: &[u64],
+    target: &MonotonicTarget,
+    range: Option<(f64, f64)>,
+    e: &mut Evaluation,
+) {
     e.dem_runs = seeds.len();
     let runs: Vec<_> = seeds
         .par_iter()
@@ -484,7 +524,13 @@ fn run_monotonic_point(scene: &Scene, seeds: &[u64], target: &MonotonicTarget, e
     if curves.is_empty() {
         return;
     }
-    let (m, mean) = target.misfit(&curves);
+    let (m, mean, lambda) = match range {
+        Some(r) => target.scaled_misfit(&curves, r),
+        None => {
+            let (m, mean) = target.misfit(&curves);
+            (m, mean, f64::NAN)
+        }
+    };
     e.curve = target.grid.iter().copied().zip(mean).collect();
     if e.failures.is_empty() {
         e.packing_curves = curves
@@ -496,5 +542,9 @@ fn run_monotonic_point(scene: &Scene, seeds: &[u64], target: &MonotonicTarget, e
         ("flexural_strength_mpa".to_string(), fs / n),
         ("flexural_modulus_mpa".to_string(), fe / n),
     ];
+    if lambda.is_finite() {
+        e.features
+            .push((super::database::STRESS_SCALE.to_string(), lambda));
+    }
     e.misfit = m.is_finite().then_some(m);
 }

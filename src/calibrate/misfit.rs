@@ -63,6 +63,32 @@ pub fn relative_rms(model: &[f64], data: &[f64]) -> f64 {
     (ss / model.len() as f64).sqrt() / peak
 }
 
+/// The factor λ in `range` that minimises Σ (λ·model − data)²: Σ m d / Σ m², clamped to the
+/// range (the problem is a convex quadratic in λ). `None` if the range is empty or the model
+/// curve is zero.
+pub fn best_scale(model: &[f64], data: &[f64], range: (f64, f64)) -> Option<f64> {
+    let (lo, hi) = range;
+    let mm: f64 = model.iter().map(|m| m * m).sum();
+    let admissible = lo <= hi && mm > 0.0;
+    if !admissible {
+        return None;
+    }
+    let md: f64 = model.iter().zip(data).map(|(m, d)| m * d).sum();
+    Some((md / mm).clamp(lo, hi))
+}
+
+/// [`relative_rms`] of `λ·model − data` at the best λ in `range` ([`best_scale`]), with that
+/// λ; infinite (and λ NaN) if no λ is admissible.
+pub fn scaled_relative_rms(model: &[f64], data: &[f64], range: (f64, f64)) -> (f64, f64) {
+    match best_scale(model, data, range) {
+        Some(l) => {
+            let scaled: Vec<f64> = model.iter().map(|m| l * m).collect();
+            (relative_rms(&scaled, data), l)
+        }
+        None => (f64::INFINITY, f64::NAN),
+    }
+}
+
 /// The data side of the monotonic misfit, computed once.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct MonotonicTarget {
@@ -108,6 +134,18 @@ impl MonotonicTarget {
     pub fn misfit(&self, model: &[(Vec<f64>, Vec<f64>)]) -> (f64, Vec<f64>) {
         let m = mean_curve(model, &self.grid);
         (relative_rms(&m, &self.mean), m)
+    }
+
+    /// [`Self::misfit`] with the model's stresses times the best λ in `range`; returns the
+    /// misfit, the unscaled mean curve and λ.
+    pub fn scaled_misfit(
+        &self,
+        model: &[(Vec<f64>, Vec<f64>)],
+        range: (f64, f64),
+    ) -> (f64, Vec<f64>, f64) {
+        let m = mean_curve(model, &self.grid);
+        let (f, l) = scaled_relative_rms(&m, &self.mean, range);
+        (f, m, l)
     }
 }
 
@@ -257,6 +295,21 @@ pub fn split_static_failures(sn: Vec<SnPoint>, static_cycles: f64) -> (Vec<SnPoi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_best_scale_is_the_least_squares_factor_within_its_range() {
+        let model = [1.0, 2.0, 3.0];
+        let data = [2.0, 4.0, 6.0];
+        assert_eq!(best_scale(&model, &data, (0.1, 10.0)), Some(2.0));
+        assert_eq!(best_scale(&model, &data, (0.1, 1.5)), Some(1.5));
+        assert_eq!(best_scale(&model, &data, (3.0, 1.0)), None);
+        assert_eq!(best_scale(&[0.0; 3], &data, (0.1, 10.0)), None);
+        let (f, l) = scaled_relative_rms(&model, &data, (0.1, 10.0));
+        assert!(f.abs() < 1e-15 && l == 2.0);
+        // Clamped at 1.5: residuals 0.5, 1, 1.5 over the peak 6.
+        let (f, _) = scaled_relative_rms(&model, &data, (0.1, 1.5));
+        assert!((f - (3.5f64 / 3.0).sqrt() / 6.0).abs() < 1e-12, "{f}");
+    }
 
     #[test]
     fn first_cycle_failures_are_static_and_runouts_stay() {

@@ -29,6 +29,7 @@ pub mod nm;
 pub mod params;
 pub mod pivot;
 pub mod posterior;
+pub mod scale;
 pub mod scatter;
 pub mod stage;
 
@@ -45,6 +46,7 @@ use misfit::MonotonicTarget;
 use params::Parameter;
 use pivot::{ParisPivot, RidgePoint, paris_indices, paris_pivot};
 use posterior::{Bound, Marginal, Posterior, is_identifiable, noise_scale, on_bound};
+use scale::{StressScale, StressScaleMode};
 use stage::{SearchOutcome, SearchPlan, SurrogateKind};
 
 use crate::ensemble::member_seed;
@@ -225,6 +227,13 @@ pub trait CampaignObserver: Sync {
 pub struct StageRun {
     /// The search (design, infill, surrogate, optimum).
     pub search: SearchOutcome,
+    /// The parameters searched (the campaign's, or their stress-scale reduction,
+    /// [`scale`]): what `search`'s unit coordinates are of.
+    pub searched: Vec<Parameter>,
+    /// The calibrated point in the unit cube of the campaign's parameters.
+    pub calibrated_unit: Vec<f64>,
+    /// The calibrated values of the campaign's parameters, by name.
+    pub calibrated_values: Vec<(String, f64)>,
     /// The calibrated point on fresh (confirmation) packings.
     pub confirm: Evaluation,
     /// What `summary.json` reports of the stage.
@@ -273,7 +282,25 @@ fn run_stage(spec: &StageSpec, observer: &dyn CampaignObserver) -> Result<StageR
         &|u| ctx.feasible(u).is_ok(),
         &|done, total| observer.progress(spec.label, done, total),
     )?;
-    let confirm = ctx
+    // With the stress-scale reduction, the confirmation keeps the calibrated λ: the fresh
+    // packings test the calibrated material, not a refit of it.
+    let lambda = ctx.scale.as_ref().and_then(|_| calibrated_scale(&search));
+    let fixed = match (&ctx.scale, lambda) {
+        (Some(sc), Some(l)) => Some(StageContext {
+            stage: ctx.stage,
+            scene: ctx.scene,
+            params: ctx.params,
+            fidelity: ctx.fidelity.clone(),
+            db: ctx.db,
+            data: ctx.data,
+            executor: ctx.executor,
+            scale: Some(sc.with_fixed(l)),
+        }),
+        _ => None,
+    };
+    let confirm = fixed
+        .as_ref()
+        .unwrap_or(ctx)
         .evaluate(
             std::slice::from_ref(&search.optimum),
             &spec.fresh,
@@ -281,16 +308,25 @@ fn run_stage(spec: &StageSpec, observer: &dyn CampaignObserver) -> Result<StageR
         )?
         .remove(0);
     let noise = noise_scale(spec.expected.0, search.optimum_misfit, spec.expected.1);
-    let summary = summarise(
+    let (summary, calibrated_unit) = summarise(
         &search,
         &confirm,
         ctx.params,
+        ctx.scale.as_ref().zip(lambda),
         (spec.expected.0, noise),
         spec.target,
         spec.seed,
     );
+    let calibrated_values = summary
+        .parameters
+        .iter()
+        .map(|p| (p.name.clone(), p.value))
+        .collect();
     Ok(StageRun {
         search,
+        searched: ctx.params.to_vec(),
+        calibrated_unit,
+        calibrated_values,
         confirm,
         summary,
     })
@@ -321,16 +357,35 @@ pub fn run_campaign_with(
     let start = Instant::now();
     let fidelity = fidelity_label(c);
     let target = MonotonicTarget::new(&c.curves);
+    let m = &c.file.monotonic;
+    let reduction = match m.stress_scale {
+        StressScaleMode::Fit => StressScale::new(&m.parameters, &c.monotonic_scene.file),
+        StressScaleMode::Off => None,
+    };
+    if let Some(r) = &reduction {
+        observer.note(&format!(
+            "{}: E0, σt0 and C0 are all free: stage 1 searches the strengths at the scene's E0 = {} GPa and fits the stress scale λ to every run in closed form (monotonic.stress_scale = \"off\" searches all of them with the DEM)",
+            c.path.display(),
+            r.reference_modulus_gpa
+        ));
+    }
     let one = run_stage(
-        &monotonic_stage(c, db, &fidelity, &target, opts.targets.0, executor),
+        &monotonic_stage(
+            c,
+            db,
+            &fidelity,
+            &target,
+            opts.targets.0,
+            executor,
+            reduction.as_ref(),
+        ),
         observer,
     )?;
-    let m = &c.file.monotonic;
     let mut calibrated_scene = c.monotonic_scene.clone();
     let stage1_values = params::apply(
         &mut calibrated_scene.file,
         &m.parameters,
-        &one.search.optimum,
+        &one.calibrated_unit,
     );
     let mut two = None;
     if let Some(f) = &c.fatigue {
@@ -390,9 +445,11 @@ fn monotonic_stage<'a>(
     target: &'a MonotonicTarget,
     target_misfit: f64,
     executor: Option<&'a dyn PointExecutor>,
+    reduction: Option<&'a StressScale>,
 ) -> StageSpec<'a> {
     let m = &c.file.monotonic;
-    let d = m.parameters.len();
+    let searched: &[Parameter] = reduction.map_or(&m.parameters, |r| &r.reduced);
+    let d = searched.len();
     let seeds = calibration_seeds(c.file.seed, 1, m.specimens);
     let design_packings = m.design_packings().min(seeds.len());
     // Misfit expected at the truth from packing scatter alone: data mean over `beams`, model
@@ -404,11 +461,12 @@ fn monotonic_stage<'a>(
         context: StageContext {
             stage: "monotonic",
             scene: &c.monotonic_scene,
-            params: &m.parameters,
+            params: searched,
             fidelity: fidelity.to_string(),
             db,
             data: StageData::Monotonic(target),
             executor,
+            scale: reduction.cloned(),
         },
         plan: SearchPlan {
             dims: d,
@@ -420,6 +478,7 @@ fn monotonic_stage<'a>(
         surrogate: SurrogateKind::Curve(
             target.mean.clone(),
             (design_packings < seeds.len()).then_some(design_packings),
+            reduction.cloned(),
         ),
         seeds: (seeds, design_packings),
         fresh: confirmation_seeds(c.file.seed, 1, m.confirm_specimens),
@@ -522,6 +581,7 @@ fn fatigue_stage(
                 caps: caps.as_deref(),
             },
             executor,
+            scale: None,
         },
         plan: SearchPlan {
             dims: d,
@@ -541,7 +601,7 @@ fn fatigue_stage(
     // The P_ult runs count among the stage's DEM runs.
     run.summary.dem_runs += all_seeds.len();
     let mut calibrated = scene.clone();
-    params::apply(&mut calibrated.file, &st.parameters, &run.search.optimum);
+    params::apply(&mut calibrated.file, &st.parameters, &run.calibrated_unit);
     Ok(FatigueStageRun {
         run,
         scatter,
@@ -620,7 +680,14 @@ fn widen_advice(p: &Parameter, b: Bound) -> String {
         // A positive lower bound is not widened past 0 (half of it instead).
         (Bound::Lower, params::Scale::Linear) => {
             let to = p.lower - (p.upper - p.lower);
-            ("lower", if p.lower > 0.0 && to <= 0.0 { 0.5 * p.lower } else { to })
+            (
+                "lower",
+                if p.lower > 0.0 && to <= 0.0 {
+                    0.5 * p.lower
+                } else {
+                    to
+                },
+            )
         }
         (Bound::Upper, params::Scale::Linear) => ("upper", p.upper + (p.upper - p.lower)),
     };
@@ -632,23 +699,60 @@ fn widen_advice(p: &Parameter, b: Bound) -> String {
     )
 }
 
+/// The stress scale λ of the calibrated point: that of its DEM run on the calibration
+/// packings (the last such run of the point).
+fn calibrated_scale(s: &SearchOutcome) -> Option<f64> {
+    s.evaluations
+        .iter()
+        .rev()
+        .filter(|e| e.unit == s.optimum)
+        .find_map(|e| e.stress_scale())
+        .or_else(|| s.surrogate.stress_scale(&s.optimum))
+        .filter(|l| l.is_finite())
+}
+
+/// The stage's summary, and the calibrated point in the unit cube of the campaign's
+/// parameters. With the stress-scale reduction (and the calibrated λ), the posterior over the
+/// reduced parameters is carried to the campaign's: each sample point goes to its values at
+/// the λ the surrogate fits there.
 fn summarise(
     s: &SearchOutcome,
     confirm: &Evaluation,
-    params: &[Parameter],
+    searched: &[Parameter],
+    reduction: Option<(&StressScale, f64)>,
     (expected, noise): (Option<f64>, f64),
     target: f64,
     seed: u64,
-) -> StageSummary {
-    let d = params.len();
-    let post = Posterior::sample(&|u| s.surrogate.misfit(u), d, noise, 20_000, seed ^ 0xABCD);
+) -> (StageSummary, Vec<f64>) {
+    let d = searched.len();
+    let sampled = Posterior::sample(&|u| s.surrogate.misfit(u), d, noise, 20_000, seed ^ 0xABCD);
+    let (params, post, at): (&[Parameter], Posterior, Vec<f64>) = match reduction {
+        None => (searched, sampled, s.optimum.clone()),
+        Some((r, lambda)) => {
+            let (points, weights): (Vec<Vec<f64>>, Vec<f64>) = sampled
+                .points
+                .iter()
+                .zip(&sampled.weights)
+                .filter_map(|(u, &w)| {
+                    let l = s.surrogate.stress_scale(u)?;
+                    (l.is_finite() && w > 0.0).then(|| (r.original_unit(u, l), w))
+                })
+                .unzip();
+            let post = Posterior {
+                points,
+                weights,
+                effective_samples: sampled.effective_samples,
+            };
+            (&r.original[..], post, r.original_unit(&s.optimum, lambda))
+        }
+    };
     let (marginals, correlation) = (post.marginals(), post.correlation());
     let (theta, nugget) = s.surrogate.hyper();
     let parameters = params
         .iter()
         .enumerate()
         .zip(&marginals)
-        .zip(&s.optimum)
+        .zip(&at)
         .map(
             |(((k, p), m), &u): (((usize, &Parameter), &Marginal), &f64)| {
                 let value = p.value(u);
@@ -694,7 +798,7 @@ fn summarise(
             to_target = Some(runs);
         }
     }
-    StageSummary {
+    let summary = StageSummary {
         parameters,
         correlation,
         choice: s.choice,
@@ -713,13 +817,14 @@ fn summarise(
         expected_misfit: expected,
         noise_scale: noise,
         posterior_effective_samples: post.effective_samples,
-        paris_pivot: pivot(&post, params, &s.evaluations, &s.optimum),
+        paris_pivot: pivot(&post, params, &s.evaluations, &at),
         points: s.evaluations.len(),
         dem_runs: runs + confirm.dem_runs,
         dem_runs_to_target: to_target,
         target_misfit: target,
         failed_points: s.evaluations.iter().filter(|e| e.misfit.is_none()).count(),
-    }
+    };
+    (summary, at)
 }
 
 #[cfg(test)]
@@ -737,12 +842,18 @@ mod tests {
             truth: None,
         };
         let up = widen_advice(&p, Bound::Upper);
-        assert!(up.contains("upper bound (3.0000e2)") && up.contains("3.0000e3"), "{up}");
+        assert!(
+            up.contains("upper bound (3.0000e2)") && up.contains("3.0000e3"),
+            "{up}"
+        );
         let lin = Parameter {
             scale: params::Scale::Linear,
             ..p
         };
         let low = widen_advice(&lin, Bound::Lower);
-        assert!(low.contains("lower bound (3.0000e1)") && low.contains("1.5000e1"), "{low}");
+        assert!(
+            low.contains("lower bound (3.0000e1)") && low.contains("1.5000e1"),
+            "{low}"
+        );
     }
 }

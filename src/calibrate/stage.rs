@@ -11,6 +11,7 @@ use super::gp::{Gp, LooReport};
 use super::infill::next_point;
 use super::multifidelity::{assemble, full_packings};
 use super::nm::minimise;
+use super::scale::StressScale;
 use crate::error::{Error, Result};
 
 /// Runs a batch of unit points with the DEM (or finds them in the run database).
@@ -38,10 +39,19 @@ pub struct SearchPlan {
 pub enum Surrogate {
     /// A GP of ln(misfit) (stage 2: few outputs of mixed kinds).
     LogMisfit(Gp),
-    /// A curve emulator and the data curve the misfit is taken against (stage 1); the flag
-    /// says the design ran on fewer packings and the emulator is linked to the mean over all
-    /// of them (`multifidelity.rs`).
-    Curve(CurveEmulator, Vec<f64>, bool),
+    /// A curve emulator and the data curve the misfit is taken against (stage 1).
+    Curve {
+        /// The emulator.
+        em: CurveEmulator,
+        /// The data curve (MPa on the misfit grid).
+        data: Vec<f64>,
+        /// The design ran on fewer packings and the emulator is linked to the mean over all
+        /// of them (`multifidelity.rs`).
+        mixed: bool,
+        /// The stress-scale reduction, if the stage uses it: the emulated curves are at the
+        /// reference stiffness and every misfit is at its best λ ([`super::scale`]).
+        scale: Option<StressScale>,
+    },
 }
 
 impl Surrogate {
@@ -52,13 +62,17 @@ impl Surrogate {
                 let (x, y) = training(evals);
                 Gp::fit(&x, &y).map(Surrogate::LogMisfit)
             }
-            SurrogateKind::Curve(data, Some(low)) => {
+            SurrogateKind::Curve(data, Some(low), scale) => {
                 let m = assemble(evals, *low, data.len());
                 let d: Vec<f64> = data.iter().map(|v| v * 1e-6).collect();
-                CurveEmulator::fit(&m.x, &m.low)
-                    .map(|em| Surrogate::Curve(em.with_scale(m.scale), d, true))
+                CurveEmulator::fit(&m.x, &m.low).map(|em| Surrogate::Curve {
+                    em: em.with_scale(m.scale),
+                    data: d,
+                    mixed: true,
+                    scale: scale.clone(),
+                })
             }
-            SurrogateKind::Curve(data, None) => {
+            SurrogateKind::Curve(data, None, scale) => {
                 let ok: Vec<&Evaluation> = evals
                     .iter()
                     .filter(|e| e.misfit.is_some() && e.curve.len() == data.len())
@@ -69,8 +83,24 @@ impl Surrogate {
                     .map(|e| e.curve.iter().map(|p| p.1 * 1e-6).collect())
                     .collect();
                 let d: Vec<f64> = data.iter().map(|v| v * 1e-6).collect();
-                CurveEmulator::fit(&x, &c).map(|em| Surrogate::Curve(em, d, false))
+                CurveEmulator::fit(&x, &c).map(|em| Surrogate::Curve {
+                    em,
+                    data: d,
+                    mixed: false,
+                    scale: scale.clone(),
+                })
             }
+        }
+    }
+
+    /// Predicted misfit, its sd and the stress scale λ it is at (1 without the reduction;
+    /// NaN where no λ is admissible, with an infinite misfit). A log-misfit GP has no λ.
+    fn curve_terms(&self, u: &[f64]) -> Option<(f64, f64, f64)> {
+        match self {
+            Surrogate::LogMisfit(_) => None,
+            Surrogate::Curve {
+                em, data, scale, ..
+            } => Some(em.scaled_misfit(u, data, scale.as_ref().map(|s| s.lambda_range(u)))),
         }
     }
 
@@ -78,7 +108,16 @@ impl Surrogate {
     pub fn misfit(&self, u: &[f64]) -> f64 {
         match self {
             Surrogate::LogMisfit(gp) => gp.mean(u).exp(),
-            Surrogate::Curve(em, d, _) => em.misfit(u, d).0,
+            Surrogate::Curve { .. } => self.curve_terms(u).map_or(f64::INFINITY, |t| t.0),
+        }
+    }
+
+    /// The stress scale λ at `u` that the predicted misfit is at, if the stage fits λ
+    /// ([`super::scale`]).
+    pub fn stress_scale(&self, u: &[f64]) -> Option<f64> {
+        match self {
+            Surrogate::Curve { scale: Some(_), .. } => self.curve_terms(u).map(|t| t.2),
+            _ => None,
         }
     }
 
@@ -86,7 +125,9 @@ impl Surrogate {
     fn ei_terms(&self, u: &[f64]) -> (f64, f64) {
         match self {
             Surrogate::LogMisfit(gp) => gp.predict(u),
-            Surrogate::Curve(em, d, _) => em.misfit(u, d),
+            Surrogate::Curve { .. } => self
+                .curve_terms(u)
+                .map_or((f64::INFINITY, 0.0), |t| (t.0, t.1)),
         }
     }
 
@@ -98,13 +139,13 @@ impl Surrogate {
                 .iter()
                 .map(|u| gp.mean(u))
                 .fold(f64::INFINITY, f64::min),
-            Surrogate::Curve(_, _, false) => evals
+            Surrogate::Curve { mixed: false, .. } => evals
                 .iter()
                 .filter_map(|e| e.misfit)
                 .fold(f64::INFINITY, f64::min),
             // Misfits of points run on fewer packings are of another curve: the surrogate's
             // prediction stands in for them.
-            Surrogate::Curve(_, _, true) => {
+            Surrogate::Curve { mixed: true, .. } => {
                 let full = full_packings(evals);
                 evals
                     .iter()
@@ -127,10 +168,17 @@ impl Surrogate {
     fn loo(&self, evals: &[Evaluation]) -> LooReport {
         match self {
             Surrogate::LogMisfit(gp) => gp.leave_one_out(&training(evals).1),
-            Surrogate::Curve(em, d, mixed) => {
+            Surrogate::Curve {
+                em,
+                data: d,
+                mixed,
+                scale,
+            } => {
+                let range = scale.as_ref().map(|s| move |u: &[f64]| s.lambda_range(u));
+                let range = range.as_ref().map(|r| r as &super::emulator::RangeAt<'_>);
                 // Mixed fidelity: the emulated (linked) curves' own misfits.
                 let actual: Vec<f64> = if *mixed {
-                    em.training_misfits(d)
+                    em.training_misfits(d, range)
                 } else {
                     evals
                         .iter()
@@ -138,7 +186,7 @@ impl Surrogate {
                         .filter_map(|e| e.misfit)
                         .collect()
                 };
-                let pred = em.loo_misfits(d);
+                let pred = em.loo_misfits(d, range);
                 let mean = actual.iter().sum::<f64>() / actual.len().max(1) as f64;
                 let press: f64 = actual.iter().zip(&pred).map(|(a, p)| (a - p).powi(2)).sum();
                 let total: f64 = actual.iter().map(|a| (a - mean).powi(2)).sum();
@@ -162,7 +210,7 @@ impl Surrogate {
     pub fn hyper(&self) -> (Vec<f64>, f64) {
         match self {
             Surrogate::LogMisfit(gp) => (gp.theta.clone(), gp.nugget),
-            Surrogate::Curve(em, ..) => em
+            Surrogate::Curve { em, .. } => em
                 .gps
                 .first()
                 .map_or((vec![], 0.0), |g| (g.theta.clone(), g.nugget)),
@@ -176,8 +224,9 @@ pub enum SurrogateKind {
     /// GP of ln misfit.
     LogMisfit,
     /// Curve emulator against this data curve (Pa on the misfit grid); with `Some(n)`, the
-    /// design points ran on the first n packings only (`multifidelity.rs`).
-    Curve(Vec<f64>, Option<usize>),
+    /// design points ran on the first n packings only (`multifidelity.rs`); with a
+    /// stress-scale reduction, misfits at the best λ ([`super::scale`]).
+    Curve(Vec<f64>, Option<usize>, Option<StressScale>),
 }
 
 /// What a stage's search produced.

@@ -27,9 +27,12 @@ pub enum Knob {
     Resolution,
     /// Selective mass scaling: discs below this diameter (mm) get its mass (monotonic scenes).
     MassFloor,
-    /// Stress scale λ: E0, σt0 and C0 times λ, stresses compared divided by λ (monotonic
-    /// scenes; checks the invariance stage-1 calibrations rely on).
+    /// Stress scale λ: E0, σt0 and C0 times λ at the same dimensionless loading rate
+    /// (roller speed × √λ, ramp ÷ √λ), stresses compared divided by λ (monotonic scenes;
+    /// the invariance stage-1 calibrations rely on).
     StressScale,
+    /// Stress scale λ at the scene's roller speed and ramp (monotonic scenes).
+    StressScaleFixedSpeed,
 }
 
 /// Arguments of `cemdem study`.
@@ -71,6 +74,7 @@ pub fn execute(a: &StudyArgs) -> Result<(), Error> {
         Knob::Resolution => MonotonicKnob::Resolution,
         Knob::MassFloor => MonotonicKnob::MassFloor,
         Knob::StressScale => MonotonicKnob::StressScale,
+        Knob::StressScaleFixedSpeed => MonotonicKnob::StressScaleFixedSpeed,
     };
     monotonic(a, knob)
 }
@@ -138,7 +142,9 @@ fn check_setting(knob: MonotonicKnob, scene: &Scene, arg: &str, v: f64) -> Resul
         // Beyond twice the estimated critical step the leapfrog scheme diverges.
         MonotonicKnob::TimeStep => args::number(arg, v, 0.0, 2.0, true)?,
         MonotonicKnob::LoadingRate => args::number(arg, v, 0.0, 100.0, true)?,
-        MonotonicKnob::StressScale => args::number(arg, v, 1e-3, 1e3, true)?,
+        MonotonicKnob::StressScale | MonotonicKnob::StressScaleFixedSpeed => {
+            args::number(arg, v, 1e-3, 1e3, true)?
+        }
         _ if !v.is_finite() => return Err(args::bad(arg, v, "a finite number")),
         _ => {}
     }

@@ -86,7 +86,7 @@ fn scene_files(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<Pat
     let text = calibrated_scene_text(
         &base.join(&m.scene),
         out,
-        &[(&m.parameters, &run.monotonic.search.optimum)],
+        &[(&m.parameters, &run.monotonic.calibrated_unit)],
         fat_section.as_ref(),
         c.file.fidelity,
         &header(c, "Monotonic scene"),
@@ -99,7 +99,7 @@ fn scene_files(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<Pat
             &base.join(&f.stage.scene),
             out,
             &[
-                (&m.parameters, &run.monotonic.search.optimum),
+                (&m.parameters, &run.monotonic.calibrated_unit),
                 (&f.stage.parameters, &s2.optimum),
             ],
             None,
@@ -123,7 +123,6 @@ fn scene_files(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<Pat
 /// Long because the lab beams, their mean and the model curves are assembled as series.
 fn monotonic_figures(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
-    let m = &c.file.monotonic;
     // Stage 1: data against the calibrated model.
     let mut series: Vec<Series> = c
         .curves
@@ -159,7 +158,10 @@ fn monotonic_figures(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         hollow: false,
     });
     let model = |e: &Evaluation| -> Vec<(f64, f64)> {
-        e.curve.iter().map(|(x, y)| (x * 1e6, y * 1e-6)).collect()
+        e.scaled_curve()
+            .iter()
+            .map(|(x, y)| (x * 1e6, y * 1e-6))
+            .collect()
     };
     if let Some(opt) = run
         .monotonic
@@ -209,7 +211,7 @@ fn monotonic_figures(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         out,
         "monotonic",
         &run.monotonic.search,
-        &m.parameters,
+        &run.monotonic.searched,
         run.summary.monotonic.target_misfit,
     )?);
     Ok(files)

@@ -6,10 +6,14 @@
 //! caller may supply from a cache because it is the expensive one. The resolution knob
 //! changes the packing, so single runs would compare microstructures rather than resolutions:
 //! it runs a small ensemble per level and reports the difference of ensemble means with its
-//! standard error. The stress-scale knob checks the invariance the calibration relies on:
-//! E0, σt0 and C0 (and every stiffness that follows E0) times λ should leave the
-//! displacement response unchanged and scale every stress by λ, so its outcomes are divided
-//! by λ before they are compared. The cycle-jump study of cyclic scenes is in [`cycle_jump`].
+//! standard error. The stress-scale knobs check the invariance the calibration relies on:
+//! E0, σt0 and C0 (and every stiffness that follows E0) times λ leave the displacement
+//! response unchanged and scale every stress by λ, so their outcomes are divided by λ before
+//! they are compared. With the disc density unchanged, times scale by 1/√λ (wave speeds by
+//! √λ): at the same dimensionless loading rate (roller speed × √λ, ramp ÷ √λ) the explicit
+//! run takes the same steps with forces × λ, equal to round-off; at the same roller speed it
+//! differs by the loading-rate error. The cycle-jump study of cyclic scenes is in
+//! [`cycle_jump`].
 
 pub mod cycle_jump;
 
@@ -34,9 +38,13 @@ pub enum MonotonicKnob {
     Resolution,
     /// `numerics.mass_floor_diameter_mm` (selective mass scaling of the small discs).
     MassFloor,
-    /// Stress scale λ: `contact_modulus_gpa`, `tensile_strength_kpa` and `cohesion_kpa`
-    /// times λ (the disc density unchanged); stresses are compared divided by λ.
+    /// Stress scale λ at the same dimensionless loading rate: `contact_modulus_gpa`,
+    /// `tensile_strength_kpa` and `cohesion_kpa` times λ, the roller speed times √λ and the
+    /// ramp time divided by √λ; stresses are compared divided by λ.
     StressScale,
+    /// Stress scale λ at the scene's roller speed and ramp (the physical test of a stiffer or
+    /// softer material of the same density); stresses compared divided by λ.
+    StressScaleFixedSpeed,
 }
 
 impl MonotonicKnob {
@@ -51,7 +59,7 @@ impl MonotonicKnob {
             Self::Resolution => (vec![4.0, 3.0], 2.0),
             // The reference is the unscaled beam.
             Self::MassFloor => (vec![1.5, 2.0, 3.0, 4.0], 0.0),
-            Self::StressScale => (vec![0.1, 10.0], 1.0),
+            Self::StressScale | Self::StressScaleFixedSpeed => (vec![0.1, 10.0], 1.0),
         }
     }
 
@@ -64,6 +72,7 @@ impl MonotonicKnob {
             Self::Resolution => "filler_diameter_mm",
             Self::MassFloor => "mass_floor_diameter_mm",
             Self::StressScale => "stress_scale",
+            Self::StressScaleFixedSpeed => "stress_scale_fixed_speed",
         }
     }
 
@@ -82,11 +91,17 @@ impl MonotonicKnob {
             Self::Damping => s.file.numerics.damping = v,
             Self::Resolution => s.file.specimen.filler_diameter_mm = v,
             Self::MassFloor => s.file.numerics.mass_floor_diameter_mm = v,
-            Self::StressScale => {
+            Self::StressScale | Self::StressScaleFixedSpeed => {
                 let m = &mut s.file.material;
                 m.contact_modulus_gpa *= v;
                 m.tensile_strength_kpa *= v;
                 m.cohesion_kpa *= v;
+                if self == Self::StressScale
+                    && let TestSection::Monotonic(t) = &mut s.file.test
+                {
+                    t.roller_speed_mm_s *= v.sqrt();
+                    t.ramp_ms /= v.sqrt();
+                }
             }
         }
         s
@@ -96,7 +111,7 @@ impl MonotonicKnob {
     /// stress scale, 1 otherwise.
     pub fn stress_divisor(self, v: f64) -> f64 {
         match self {
-            Self::StressScale => v,
+            Self::StressScale | Self::StressScaleFixedSpeed => v,
             _ => 1.0,
         }
     }
