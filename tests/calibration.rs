@@ -307,6 +307,16 @@ fn bad_campaigns_are_refused_naming_the_field() {
             "lower > 0",
         ),
         (
+            "no bounds for a parameter the data cannot place",
+            "[[monotonic.parameters]]\nname = \"softening_normal_mm\"\n",
+            "only stage 1's contact_modulus_gpa, tensile_strength_kpa, cohesion_kpa may leave both out",
+        ),
+        (
+            "one bound of two",
+            "[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 50.0\n",
+            "need finite lower < upper",
+        ),
+        (
             "inverted bounds",
             "[[monotonic.parameters]]\nname = \"cohesion_kpa\"\nlower = 5.0\nupper = 2.0\n",
             "lower < upper",
@@ -385,4 +395,101 @@ fn bad_campaigns_are_refused_naming_the_field() {
         err.contains("micro.csv:4") && err.contains("microstrain"),
         "{err}"
     );
+}
+
+/// A store in memory, for the library calls below.
+#[derive(Default)]
+struct Memory(std::sync::Mutex<Vec<cemdem::calibrate::database::Evaluation>>);
+
+impl cemdem::calibrate::database::RunStore for Memory {
+    fn get(&self, key: &str) -> Option<cemdem::calibrate::database::Evaluation> {
+        let v = self.0.lock().unwrap();
+        v.iter().find(|e| e.key == key).cloned()
+    }
+    fn contains(&self, key: &str) -> bool {
+        self.get(key).is_some()
+    }
+    fn append(&self, e: &cemdem::calibrate::database::Evaluation) -> cemdem::error::Result<()> {
+        self.0.lock().unwrap().push(e.clone());
+        Ok(())
+    }
+    fn name(&self) -> String {
+        "memory".into()
+    }
+    fn reused_runs(&self) -> usize {
+        0
+    }
+    fn used_wall_s(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Bounds left out are derived from the data: on the real-scale twin (E0 20 GPa, σt0 900,
+/// C0 1 100 kPa), one reference run places each start within a factor of 1.5 of the truth
+/// and searches [start/3, 3·start]; a second call finds the reference run in the store;
+/// a campaign that runs with bounds still missing is refused.
+#[test]
+fn bounds_left_out_are_derived_from_the_data_and_one_reference_run() {
+    use cemdem::calibrate::bounds::resolve;
+    use cemdem::calibrate::campaign::Campaign;
+    let d = dir("bounds");
+    let root = std::fs::canonicalize(".").unwrap();
+    let text = std::fs::read_to_string("calibrations/twin_real_monotonic.toml")
+        .unwrap()
+        .replace("\"../", &format!("\"{}/", root.display()));
+    // E0, σt0 and C0 without bounds; u_c keeps its own.
+    let mut kept = Vec::new();
+    let mut strip = false;
+    for line in text.lines() {
+        if line.starts_with("name = \"") && line.contains("softening") {
+            strip = false;
+        } else if line.starts_with("name = \"")
+            && ["contact_modulus", "tensile", "cohesion"]
+                .iter()
+                .any(|n| line.contains(n))
+        {
+            strip = true;
+        }
+        let bound = ["lower", "upper", "scale"]
+            .iter()
+            .any(|k| line.starts_with(k));
+        if !(strip && bound) {
+            kept.push(line);
+        }
+    }
+    let p = d.join("campaign.toml");
+    std::fs::write(&p, kept.join("\n")).unwrap();
+    let mut c = Campaign::load(&p).expect("a campaign without those bounds loads");
+    let store = Memory::default();
+    // Unresolved: the campaign refuses to run.
+    let refused = cemdem::calibrate::run_campaign(&c, &store, &Default::default(), &Quiet);
+    assert!(refused.is_err());
+    let derived = resolve(&mut c, &store).unwrap().expect("bounds derived");
+    assert_eq!(derived.parameters.len(), 3);
+    let truth = [20.0, 900.0, 1100.0];
+    for ((name, start, lo, hi), t) in derived.parameters.iter().zip(truth) {
+        assert!(
+            (start / t).ln().abs() < 1.5f64.ln(),
+            "{name}: start {start}, truth {t}"
+        );
+        assert!((lo * 3.0 / start - 1.0).abs() < 1e-12 && (hi / 3.0 / start - 1.0).abs() < 1e-12);
+    }
+    let p0 = &c.file.monotonic.parameters[0];
+    assert_eq!(
+        (p0.lower, p0.upper),
+        (derived.parameters[0].2, derived.parameters[0].3)
+    );
+    assert_eq!(store.0.lock().unwrap().len(), 1, "one reference run");
+    // Again, from the store: the same bounds, no new run.
+    let mut again = Campaign::load(&p).unwrap();
+    let second = resolve(&mut again, &store).unwrap().unwrap();
+    assert_eq!(second.parameters, derived.parameters);
+    assert_eq!(store.0.lock().unwrap().len(), 1);
+}
+
+struct Quiet;
+
+impl cemdem::calibrate::CampaignObserver for Quiet {
+    fn progress(&self, _: &str, _: usize, _: usize) {}
+    fn note(&self, _: &str) {}
 }

@@ -180,6 +180,9 @@ pub struct Campaign {
     pub curves: Vec<FlexuralCurve>,
     /// Stage 2, if asked for.
     pub fatigue: Option<FatigueData>,
+    /// The stage-1 bounds derived from the data, once [`super::bounds::resolve`] has filled
+    /// in those the file leaves out.
+    pub derived_bounds: Option<super::bounds::DerivedBounds>,
 }
 
 fn bad(file: &str, text: &str, key: &str, value: String, allowed: String) -> InputError {
@@ -282,6 +285,7 @@ impl Campaign {
             monotonic_scene,
             curves,
             fatigue,
+            derived_bounds: None,
         })
     }
 }
@@ -406,7 +410,8 @@ fn check_bounds_in_scene(
     scene: &Scene,
 ) -> Result<(), InputError> {
     for p in params {
-        for bound in [p.lower, p.upper] {
+        // Bounds left out are derived from the data later (`bounds.rs`).
+        for bound in [p.lower, p.upper].into_iter().filter(|b| !b.is_nan()) {
             let mut f = scene.file.clone();
             for field in p.fields() {
                 super::params::set(&mut f, field, bound);

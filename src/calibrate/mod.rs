@@ -15,6 +15,7 @@
 //! surrogate sees no packing noise between points; the packing bias that remains is checked
 //! by the confirmation on fresh packings, and the GP keeps a nugget for what is left.
 
+pub mod bounds;
 pub mod campaign;
 pub mod database;
 pub mod design;
@@ -161,6 +162,9 @@ pub struct CalibrationSummary {
     pub campaign_file: String,
     /// Fidelity preset of the DEM runs.
     pub fidelity: String,
+    /// The stage-1 bounds derived from the data (those the campaign left out), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub derived_bounds: Option<bounds::DerivedBounds>,
     /// Stage 1.
     pub monotonic: StageSummary,
     /// Stage 2.
@@ -355,6 +359,18 @@ pub fn run_campaign_with(
     executor: Option<&dyn PointExecutor>,
 ) -> Result<CalibrationRun> {
     let start = Instant::now();
+    if let Some(p) = c
+        .file
+        .monotonic
+        .parameters
+        .iter()
+        .find(|p| bounds::is_unset(p.lower, p.upper))
+    {
+        return Err(Error::Search(format!(
+            "the bounds of {} are left out: derive them with calibrate::bounds::resolve before the campaign runs",
+            p.name
+        )));
+    }
     let fidelity = fidelity_label(c);
     let target = MonotonicTarget::new(&c.curves);
     let m = &c.file.monotonic;
@@ -412,6 +428,7 @@ pub fn run_campaign_with(
         campaign: c.file.name.clone(),
         campaign_file: c.path.display().to_string(),
         fidelity,
+        derived_bounds: c.derived_bounds.clone(),
         monotonic: one.summary.clone(),
         fatigue: two.as_ref().map(|t| t.run.summary.clone()),
         sn_static_failures: c

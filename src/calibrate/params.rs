@@ -36,9 +36,12 @@ pub const FATIGUE_FIELDS: &[&str] = &["paris_c", "paris_m", "omega"];
 pub struct Parameter {
     /// Scene field it sets (see [`MATERIAL_FIELDS`], [`FATIGUE_FIELDS`]).
     pub name: String,
-    /// Lower bound (scene-file units).
+    /// Lower bound (scene-file units). Stage 1's E0, σt0 and C0 may leave out both bounds:
+    /// they are then derived from the data ([`super::bounds`]; NaN until then).
+    #[serde(default = "unset")]
     pub lower: f64,
-    /// Upper bound (scene-file units).
+    /// Upper bound (scene-file units); left out with `lower`.
+    #[serde(default = "unset")]
     pub upper: f64,
     /// Spread over the bounds.
     #[serde(default = "linear")]
@@ -55,6 +58,10 @@ pub struct Parameter {
 
 fn linear() -> Scale {
     Scale::Linear
+}
+
+fn unset() -> f64 {
+    f64::NAN
 }
 
 impl Parameter {
@@ -94,6 +101,16 @@ impl Parameter {
                     allowed.join(", ")
                 ));
             }
+        }
+        if super::bounds::is_unset(self.lower, self.upper) {
+            if !fatigue_stage && self.fields().all(|f| super::bounds::DERIVABLE.contains(&f)) {
+                return Ok(());
+            }
+            return Err(format!(
+                "no bounds: give lower and upper (only stage 1's {} may leave both out, to \
+                 have them derived from the data)",
+                super::bounds::DERIVABLE.join(", ")
+            ));
         }
         if !(self.lower.is_finite() && self.upper.is_finite() && self.lower < self.upper) {
             return Err(format!(

@@ -194,7 +194,7 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
     if let Some(t) = a.backend.task {
         return task(a, t);
     }
-    let campaign = Campaign::load(&a.campaign)?;
+    let mut campaign = Campaign::load(&a.campaign)?;
     if a.resume && !a.out.join("evaluations.jsonl").exists() {
         return Err(InputError {
             file: "command line".into(),
@@ -219,6 +219,18 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
         None
     };
     crate::cli::with_threads(a.threads, || -> Result<(), Error> {
+        if let Some(d) = crate::calibrate::bounds::resolve(&mut campaign, &db)? {
+            for (name, start, lo, hi) in &d.parameters {
+                bar.note(&format!(
+                    "{}: {name} has no bounds: from the data's modulus {:.4} GPa and strength {:.4} MPa against the scene's {:.4} GPa and {:.4} MPa, it starts at {start:.4e} and is searched over {lo:.4e}–{hi:.4e} (log)",
+                    a.campaign.display(),
+                    d.data.modulus * 1e-9,
+                    d.data.strength * 1e-6,
+                    d.reference_run.modulus * 1e-9,
+                    d.reference_run.strength * 1e-6,
+                ));
+            }
+        }
         let run = match run_campaign_with(&campaign, &db, &opts, &bar, executor) {
             Err(Error::Cluster(m)) if m.starts_with(DRY_RUN) => {
                 bar.finish();
