@@ -5,10 +5,10 @@
 //! aggregate grading, bonded by a damage–plasticity cohesive contact, loaded in a virtual
 //! four-point-bending test.
 //!
-//! Data flow: [`io::scene`] → [`specimen::generate`] → [`solver::Solver`] driven by a
-//! [`lab`] test → [`lab::MonotonicResult`] → [`report`] and [`io::output`];
-//! [`run::run_monotonic_scene`] chains them; [`ensemble`] runs many re-packed specimens and
-//! turns their scatter into statistics.
+//! Data flow: [`scene`] → [`specimen::generate`] → [`solver::Solver`] driven by a
+//! [`lab`] test → [`lab::MonotonicResult`] → [`report`] and [`output`];
+//! [`lab::run_monotonic_scene`] chains them; [`ensemble`] runs many re-packed specimens and
+//! turns their scatter into statistics; [`calibrate`] fits the material to lab data.
 
 #![warn(missing_docs)]
 // Structure-of-arrays kernels index several arrays by the same disc or bond id.

@@ -12,12 +12,10 @@
 //! reported beside them. A calibrated value on such a bound is reported as on it, with the
 //! advice to widen it.
 
-use serde::Serialize;
-
 use super::campaign::Campaign;
 use super::database::{Evaluation, RunStore, key};
-use super::misfit::{MonotonicTarget, interpolate};
-use super::params::Scale;
+use super::misfit::{CurveFeatures, MonotonicTarget};
+use super::params::{DerivedBounds, Scale, is_unset};
 use crate::error::{Error, Result};
 
 /// A derived range is [start / RANGE_FACTOR, start · RANGE_FACTOR].
@@ -29,60 +27,6 @@ pub const DERIVABLE: [&str; 3] = [
     "tensile_strength_kpa",
     "cohesion_kpa",
 ];
-
-/// Modulus, strength and strain at peak of a flexural curve, by one definition for data
-/// and model alike.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct CurveFeatures {
-    /// Secant modulus at 40 % of the peak stress on the rising branch (Pa).
-    pub modulus: f64,
-    /// Peak stress (Pa).
-    pub strength: f64,
-    /// Strain at the peak.
-    pub strain_at_peak: f64,
-}
-
-impl CurveFeatures {
-    /// Features of a curve (strain, stress in Pa); `None` if it has no positive peak.
-    pub fn of(strain: &[f64], stress: &[f64]) -> Option<Self> {
-        let (k, &peak) = stress
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))?;
-        if !(peak > 0.0) || k == 0 {
-            return None;
-        }
-        // First crossing of 40 % of the peak on the rising branch, by interpolation.
-        let level = 0.4 * peak;
-        let j = stress[..=k].iter().position(|&s| s >= level)?;
-        let eps = if j == 0 {
-            strain[0]
-        } else {
-            interpolate(&stress[j - 1..=j], &strain[j - 1..=j], level)
-        };
-        (eps > 0.0).then_some(Self {
-            modulus: level / eps,
-            strength: peak,
-            strain_at_peak: strain[k],
-        })
-    }
-}
-
-/// What the derivation found, for the summary.
-#[derive(Debug, Clone, Serialize)]
-pub struct DerivedBounds {
-    /// Features of the lab data's mean curve.
-    pub data: CurveFeatures,
-    /// Features of the reference run.
-    pub reference_run: CurveFeatures,
-    /// Each derived parameter: name, starting value, lower and upper bound.
-    pub parameters: Vec<(String, f64, f64, f64)>,
-}
-
-/// Whether a parameter's bounds are left out (to be derived).
-pub fn is_unset(lower: f64, upper: f64) -> bool {
-    lower.is_nan() && upper.is_nan()
-}
 
 /// Fills in the bounds that stage 1 leaves out, from the data and a reference run (recorded
 /// in `db` and reused from it); `None` if every bound is given. Call before
@@ -199,29 +143,4 @@ fn reference_run(c: &Campaign, db: &dyn RunStore) -> Result<CurveFeatures> {
         ..Default::default()
     })?;
     Ok(f)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn features_of_a_softening_curve() {
-        // σ = E ε up to ε = 1e-4 (E = 10 GPa, peak 1 MPa), then falling.
-        let strain: Vec<f64> = (0..=30).map(|k| k as f64 * 1e-5).collect();
-        let stress: Vec<f64> = strain
-            .iter()
-            .map(|&e| {
-                if e <= 1e-4 {
-                    1e10 * e
-                } else {
-                    1e6 - 2e9 * (e - 1e-4)
-                }
-            })
-            .collect();
-        let f = CurveFeatures::of(&strain, &stress).unwrap();
-        assert!((f.modulus / 1e10 - 1.0).abs() < 1e-12, "{f:?}");
-        assert_eq!((f.strength, f.strain_at_peak), (1e6, strain[10]));
-        assert!(CurveFeatures::of(&strain, &vec![0.0; strain.len()]).is_none());
-    }
 }

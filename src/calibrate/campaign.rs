@@ -180,9 +180,9 @@ pub struct Campaign {
     pub curves: Vec<FlexuralCurve>,
     /// Stage 2, if asked for.
     pub fatigue: Option<FatigueData>,
-    /// The stage-1 bounds derived from the data, once [`super::bounds::resolve`] has filled
+    /// The stage-1 bounds derived from the data, once `bounds::resolve` has filled
     /// in those the file leaves out.
-    pub derived_bounds: Option<super::bounds::DerivedBounds>,
+    pub derived_bounds: Option<super::params::DerivedBounds>,
 }
 
 fn bad(file: &str, text: &str, key: &str, value: String, allowed: String) -> InputError {

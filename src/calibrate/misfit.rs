@@ -9,6 +9,8 @@
 //! it: right-censoring), degradation curves in modulus ratio, combined as
 //! √(w_sn·r_sn² + w_deg·r_deg²).
 
+use serde::Serialize;
+
 use crate::scene::lab_data::{DegradationCurve, FlexuralCurve, SnPoint};
 
 /// Points of the strain grid.
@@ -86,6 +88,45 @@ pub fn scaled_relative_rms(model: &[f64], data: &[f64], range: (f64, f64)) -> (f
             (relative_rms(&scaled, data), l)
         }
         None => (f64::INFINITY, f64::NAN),
+    }
+}
+
+/// Modulus, strength and strain at peak of a flexural curve, by one definition for data
+/// and model alike.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurveFeatures {
+    /// Secant modulus at 40 % of the peak stress on the rising branch (Pa).
+    pub modulus: f64,
+    /// Peak stress (Pa).
+    pub strength: f64,
+    /// Strain at the peak.
+    pub strain_at_peak: f64,
+}
+
+impl CurveFeatures {
+    /// Features of a curve (strain, stress in Pa); `None` if it has no positive peak.
+    pub fn of(strain: &[f64], stress: &[f64]) -> Option<Self> {
+        let (k, &peak) = stress
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))?;
+        let positive = peak > 0.0;
+        if !positive || k == 0 {
+            return None;
+        }
+        // First crossing of 40 % of the peak on the rising branch, by interpolation.
+        let level = 0.4 * peak;
+        let j = stress[..=k].iter().position(|&s| s >= level)?;
+        let eps = if j == 0 {
+            strain[0]
+        } else {
+            interpolate(&stress[j - 1..=j], &strain[j - 1..=j], level)
+        };
+        (eps > 0.0).then_some(Self {
+            modulus: level / eps,
+            strength: peak,
+            strain_at_peak: strain[k],
+        })
     }
 }
 
@@ -295,6 +336,26 @@ pub fn split_static_failures(sn: Vec<SnPoint>, static_cycles: f64) -> (Vec<SnPoi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn features_of_a_softening_curve() {
+        // σ = E ε up to ε = 1e-4 (E = 10 GPa, peak 1 MPa), then falling.
+        let strain: Vec<f64> = (0..=30).map(|k| k as f64 * 1e-5).collect();
+        let stress: Vec<f64> = strain
+            .iter()
+            .map(|&e| {
+                if e <= 1e-4 {
+                    1e10 * e
+                } else {
+                    1e6 - 2e9 * (e - 1e-4)
+                }
+            })
+            .collect();
+        let f = CurveFeatures::of(&strain, &stress).unwrap();
+        assert!((f.modulus / 1e10 - 1.0).abs() < 1e-12, "{f:?}");
+        assert_eq!((f.strength, f.strain_at_peak), (1e6, strain[10]));
+        assert!(CurveFeatures::of(&strain, &vec![0.0; strain.len()]).is_none());
+    }
 
     #[test]
     fn the_best_scale_is_the_least_squares_factor_within_its_range() {

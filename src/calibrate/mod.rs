@@ -164,7 +164,7 @@ pub struct CalibrationSummary {
     pub fidelity: String,
     /// The stage-1 bounds derived from the data (those the campaign left out), if any.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub derived_bounds: Option<bounds::DerivedBounds>,
+    pub derived_bounds: Option<params::DerivedBounds>,
     /// Stage 1.
     pub monotonic: StageSummary,
     /// Stage 2.
@@ -364,7 +364,7 @@ pub fn run_campaign_with(
         .monotonic
         .parameters
         .iter()
-        .find(|p| bounds::is_unset(p.lower, p.upper))
+        .find(|p| params::is_unset(p.lower, p.upper))
     {
         return Err(Error::Search(format!(
             "the bounds of {} are left out: derive them with calibrate::bounds::resolve before the campaign runs",

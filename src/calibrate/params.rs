@@ -30,6 +30,30 @@ pub const MATERIAL_FIELDS: &[&str] = &[
 /// The fatigue fields a calibration may set.
 pub const FATIGUE_FIELDS: &[&str] = &["paris_c", "paris_m", "omega"];
 
+/// The fields whose stage-1 bounds may be left out, to be derived from the data
+/// (`bounds.rs`).
+pub const DERIVABLE: [&str; 3] = [
+    "contact_modulus_gpa",
+    "tensile_strength_kpa",
+    "cohesion_kpa",
+];
+
+/// Whether a parameter's bounds are left out (to be derived).
+pub fn is_unset(lower: f64, upper: f64) -> bool {
+    lower.is_nan() && upper.is_nan()
+}
+
+/// What the derivation found, for the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct DerivedBounds {
+    /// Features of the lab data's mean curve.
+    pub data: super::misfit::CurveFeatures,
+    /// Features of the reference run.
+    pub reference_run: super::misfit::CurveFeatures,
+    /// Each derived parameter: name, starting value, lower and upper bound.
+    pub parameters: Vec<(String, f64, f64, f64)>,
+}
+
 /// One free parameter (a `[[<stage>.parameters]]` table of a campaign).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -37,7 +61,7 @@ pub struct Parameter {
     /// Scene field it sets (see [`MATERIAL_FIELDS`], [`FATIGUE_FIELDS`]).
     pub name: String,
     /// Lower bound (scene-file units). Stage 1's E0, σt0 and C0 may leave out both bounds:
-    /// they are then derived from the data ([`super::bounds`]; NaN until then).
+    /// they are then derived from the data (`bounds.rs`; NaN until then).
     #[serde(default = "unset")]
     pub lower: f64,
     /// Upper bound (scene-file units); left out with `lower`.
@@ -102,14 +126,14 @@ impl Parameter {
                 ));
             }
         }
-        if super::bounds::is_unset(self.lower, self.upper) {
-            if !fatigue_stage && self.fields().all(|f| super::bounds::DERIVABLE.contains(&f)) {
+        if is_unset(self.lower, self.upper) {
+            if !fatigue_stage && self.fields().all(|f| DERIVABLE.contains(&f)) {
                 return Ok(());
             }
             return Err(format!(
                 "no bounds: give lower and upper (only stage 1's {} may leave both out, to \
                  have them derived from the data)",
-                super::bounds::DERIVABLE.join(", ")
+                DERIVABLE.join(", ")
             ));
         }
         if !(self.lower.is_finite() && self.upper.is_finite() && self.lower < self.upper) {

@@ -437,7 +437,7 @@ pub struct FidelitySection {
 
 impl SceneFile {
     /// Overwrites the scene's numerical settings with a preset's. The roller speed stays
-    /// as written: the lab multiplies it by [`PresetSettings::roller_speed_multiplier`] of the
+    /// as written: the lab multiplies it by [`super::preset::PresetSettings::roller_speed_multiplier`] of the
     /// scene's preset when it builds the loading programme.
     pub fn apply_preset(&mut self, preset: Preset) {
         let f = self;

@@ -4,7 +4,7 @@
 //! Unknowns are the increments of the discs' displacements and rotations since the last
 //! committed state (three per disc) and, under load control, the common travel of the driven
 //! rollers. The residual is the sum of bond, contact and roller forces on every disc, computed
-//! by the same law functions as the explicit step ([`super::step`]): a trial evaluation copies
+//! by the same law functions as the explicit step (`solver::step`): a trial evaluation copies
 //! each bond's committed state and applies the whole increment in one law update (a backward
 //! Euler return mapping), and a converged increment commits those copies. One law, two
 //! drivers: the closed-form tests of the law cover both.
