@@ -130,6 +130,104 @@ impl CurveFeatures {
     }
 }
 
+/// The shape of a flexural curve in four numbers, for telling where a model's curve differs
+/// from the lab's ([`ModelForm`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CurveShape {
+    /// Peak stress (Pa).
+    pub peak: f64,
+    /// Strain at the peak.
+    pub strain_at_peak: f64,
+    /// Pre-peak non-linearity: 1 − (secant modulus at the peak) / (secant modulus at 40 %
+    /// of the peak); 0 for a curve linear up to its peak.
+    pub pre_peak_nonlinearity: f64,
+    /// Post-peak slope, (σ at 80 % of the peak after it − peak) / (its strain − strain at
+    /// peak), over peak / strain at peak (−1: falling as steeply as it rose; 0: a plateau).
+    /// Measured to the last point if the curve does not fall to 80 %.
+    pub post_peak_slope: f64,
+}
+
+impl CurveShape {
+    /// The shape of a curve (strain, stress in Pa); `None` without a rising branch.
+    pub fn of(strain: &[f64], stress: &[f64]) -> Option<Self> {
+        let f = CurveFeatures::of(strain, stress)?;
+        let k = stress.iter().position(|&s| s == f.strength)?;
+        let secant_peak = f.strength / f.strain_at_peak;
+        let after = stress[k..]
+            .iter()
+            .position(|&s| s <= 0.8 * f.strength)
+            .map_or(stress.len() - 1, |j| k + j);
+        let slope = if after > k && strain[after] > strain[k] {
+            (stress[after] - stress[k]) / (strain[after] - strain[k])
+        } else {
+            0.0
+        };
+        Some(Self {
+            peak: f.strength,
+            strain_at_peak: f.strain_at_peak,
+            pre_peak_nonlinearity: 1.0 - secant_peak / f.modulus,
+            post_peak_slope: slope / secant_peak,
+        })
+    }
+}
+
+/// Whether the best fit is limited by the model rather than by the data's scatter, and where
+/// its curve differs from the lab's.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelForm {
+    /// `model-form error` when the misfit on fresh packings exceeds twice the misfit
+    /// expected from packing scatter alone, else `within scatter`.
+    pub verdict: String,
+    /// Fresh-packing misfit over the expected misfit.
+    pub misfit_ratio: f64,
+    /// The lab mean curve's shape.
+    pub data: CurveShape,
+    /// The calibrated model's shape (fresh packings).
+    pub model: CurveShape,
+    /// Model peak over the lab's, minus 1.
+    pub peak_error: f64,
+    /// Model strain at peak over the lab's, minus 1.
+    pub strain_at_peak_error: f64,
+    /// Model pre-peak non-linearity minus the lab's.
+    pub pre_peak_nonlinearity_difference: f64,
+    /// Model post-peak slope minus the lab's (both relative to their own peak secant).
+    pub post_peak_slope_difference: f64,
+}
+
+/// The misfit over the expected one above which the verdict is a model-form error.
+pub const MODEL_FORM_FACTOR: f64 = 2.0;
+
+impl ModelForm {
+    /// The verdict on a fit: the lab's mean curve and the model's (on the same grid), the
+    /// misfit on fresh packings and the one expected from packing scatter. `None` without
+    /// an expected misfit (a single lab beam) or a rising branch.
+    pub fn judge(
+        grid: &[f64],
+        data: &[f64],
+        model: &[f64],
+        fresh: f64,
+        expected: Option<f64>,
+    ) -> Option<Self> {
+        let expected = expected.filter(|e| *e > 0.0)?;
+        let (d, m) = (CurveShape::of(grid, data)?, CurveShape::of(grid, model)?);
+        let ratio = fresh / expected;
+        Some(Self {
+            verdict: if ratio > MODEL_FORM_FACTOR {
+                "model-form error".into()
+            } else {
+                "within scatter".into()
+            },
+            misfit_ratio: ratio,
+            peak_error: m.peak / d.peak - 1.0,
+            strain_at_peak_error: m.strain_at_peak / d.strain_at_peak - 1.0,
+            pre_peak_nonlinearity_difference: m.pre_peak_nonlinearity - d.pre_peak_nonlinearity,
+            post_peak_slope_difference: m.post_peak_slope - d.post_peak_slope,
+            data: d,
+            model: m,
+        })
+    }
+}
+
 /// The data side of the monotonic misfit, computed once.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct MonotonicTarget {
@@ -336,6 +434,36 @@ pub fn split_static_failures(sn: Vec<SnPoint>, static_cycles: f64) -> (Vec<SnPoi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shape_tells_a_brittle_curve_from_a_ductile_one() {
+        let strain: Vec<f64> = (0..=40).map(|k| k as f64 * 1e-5).collect();
+        // Linear to 1 MPa at 1e-4, then down to 0 at 1.5e-4 (brittle) or 4e-4 (ductile).
+        let curve = |end: f64| -> Vec<f64> {
+            strain
+                .iter()
+                .map(|&e| {
+                    if e <= 1e-4 {
+                        1e10 * e
+                    } else {
+                        (1e6 * (end - e) / (end - 1e-4)).max(0.0)
+                    }
+                })
+                .collect()
+        };
+        let (brittle, ductile) = (curve(1.5e-4), curve(4e-4));
+        let b = CurveShape::of(&strain, &brittle).unwrap();
+        let d = CurveShape::of(&strain, &ductile).unwrap();
+        assert!(b.pre_peak_nonlinearity.abs() < 1e-12, "{b:?}");
+        assert!((b.post_peak_slope + 2.0).abs() < 1e-9, "{b:?}");
+        assert!((d.post_peak_slope + 1.0 / 3.0).abs() < 1e-9, "{d:?}");
+        let v = ModelForm::judge(&strain, &brittle, &ductile, 0.2, Some(0.05)).unwrap();
+        assert_eq!(v.verdict, "model-form error");
+        assert!(v.peak_error.abs() < 1e-12 && v.post_peak_slope_difference > 1.5);
+        let ok = ModelForm::judge(&strain, &brittle, &brittle, 0.06, Some(0.05)).unwrap();
+        assert_eq!(ok.verdict, "within scatter");
+        assert!(ModelForm::judge(&strain, &brittle, &brittle, 0.06, None).is_none());
+    }
 
     #[test]
     fn features_of_a_softening_curve() {

@@ -140,6 +140,10 @@ pub struct StageSummary {
     /// C·ΔK*^m at the ΔK* whose rate best explains the evaluated misfits, with its range
     /// ([`pivot`]).
     pub paris_pivot: Option<ParisPivot>,
+    /// Stage 1: whether the best fit is limited by the model rather than by packing
+    /// scatter, and where its curve differs from the lab's ([`misfit::ModelForm`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_form: Option<misfit::ModelForm>,
     /// Parameter points evaluated with the DEM.
     pub points: usize,
     /// DEM runs of the stage (packings × stress ratios per point, plus P_ult runs).
@@ -385,7 +389,7 @@ pub fn run_campaign_with(
             r.reference_modulus_gpa
         ));
     }
-    let one = run_stage(
+    let mut one = run_stage(
         &monotonic_stage(
             c,
             db,
@@ -397,6 +401,16 @@ pub fn run_campaign_with(
         ),
         observer,
     )?;
+    let model: Vec<f64> = one.confirm.scaled_curve().iter().map(|p| p.1).collect();
+    one.summary.model_form = one.confirm.misfit.and_then(|fresh| {
+        misfit::ModelForm::judge(
+            &target.grid,
+            &target.mean,
+            &model,
+            fresh,
+            one.summary.expected_misfit,
+        )
+    });
     let mut calibrated_scene = c.monotonic_scene.clone();
     let stage1_values = params::apply(
         &mut calibrated_scene.file,
@@ -835,6 +849,7 @@ fn summarise(
         noise_scale: noise,
         posterior_effective_samples: post.effective_samples,
         paris_pivot: pivot(&post, params, &s.evaluations, &at),
+        model_form: None,
         points: s.evaluations.len(),
         dem_runs: runs + confirm.dem_runs,
         dem_runs_to_target: to_target,

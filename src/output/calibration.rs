@@ -193,14 +193,41 @@ fn monotonic_figures(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
         line: true,
         hollow: false,
     });
+    // Where the curves differ: both peaks marked, the verdict and its numbers in the title.
+    let mut title = format!(
+        "{}: flexural curves, lab data against the calibrated model",
+        c.file.name
+    );
+    if let Some(v) = &run.summary.monotonic.model_form {
+        let differences = format!(
+            "model peak: peak {:+.0} %, strain at peak {:+.0} %, pre-peak non-linearity {:+.2}, post-peak slope {:+.2}",
+            100.0 * v.peak_error,
+            100.0 * v.strain_at_peak_error,
+            v.pre_peak_nonlinearity_difference,
+            v.post_peak_slope_difference
+        );
+        for (label, shape, colour) in [
+            ("lab peak".to_string(), &v.data, 1),
+            (differences, &v.model, 3),
+        ] {
+            series.push(Series {
+                label,
+                points: vec![(shape.strain_at_peak * 1e6, shape.peak * 1e-6)],
+                colour,
+                line: false,
+                hollow: false,
+            });
+        }
+        title = format!(
+            "{}: lab data against the calibrated model — {} (fresh misfit {:.1}× the scatter's)",
+            c.file.name, v.verdict, v.misfit_ratio
+        );
+    }
     let p = out.join("fit_monotonic.svg");
     svg_atomic(
         &p,
         &crate::report::calibration_svg::xy_svg(
-            &format!(
-                "{}: flexural curves, lab data against the calibrated model",
-                c.file.name
-            ),
+            &title,
             ("flexural strain (µε)", "flexural stress (MPa)"),
             (false, false),
             &series,
