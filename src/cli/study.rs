@@ -33,6 +33,10 @@ pub enum Knob {
     StressScale,
     /// Stress scale λ at the scene's roller speed and ramp (monotonic scenes).
     StressScaleFixedSpeed,
+    /// Every `[material]` field one at a time: its effect on the curve's peak, strain at
+    /// peak, pre-peak non-linearity and post-peak slope (monotonic scenes; `--samples`
+    /// packings per setting).
+    Sensitivity,
 }
 
 /// Arguments of `cemdem study`.
@@ -75,6 +79,7 @@ pub fn execute(a: &StudyArgs) -> Result<(), Error> {
         Knob::MassFloor => MonotonicKnob::MassFloor,
         Knob::StressScale => MonotonicKnob::StressScale,
         Knob::StressScaleFixedSpeed => MonotonicKnob::StressScaleFixedSpeed,
+        Knob::Sensitivity => return sensitivity(a),
     };
     monotonic(a, knob)
 }
@@ -133,6 +138,42 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
         })
     })??;
     write_cycle_jump_study(&study, &a.scene.display().to_string(), &a.out)
+}
+
+/// The sensitivity study.
+fn sensitivity(a: &StudyArgs) -> Result<(), Error> {
+    let scene = Scene::load(&a.scene)?;
+    if !matches!(scene.file.test, TestSection::Monotonic(_)) {
+        return Err(InputError {
+            file: a.scene.display().to_string(),
+            line: None,
+            field: "test.kind".into(),
+            value: "cyclic".into(),
+            allowed: "the sensitivity study needs a monotonic scene".into(),
+        }
+        .into());
+    }
+    let study = super::with_threads(a.threads, || {
+        crate::study::sensitivity::sensitivity(&scene, a.samples, &mut |r| match &r.setting {
+            None => eprintln!(
+                "scene: peak {:.4} MPa, strain at peak {:.3e}, pre-peak non-linearity {:.3}, post-peak slope {:.3}",
+                r.shape.peak * 1e-6,
+                r.shape.strain_at_peak,
+                r.shape.pre_peak_nonlinearity,
+                r.shape.post_peak_slope
+            ),
+            Some(s) => eprintln!(
+                "  {} {}: peak {:+.1} %, strain at peak {:+.1} %, non-linearity {:+.3}, post-peak slope {:+.3}",
+                s.field,
+                s.change,
+                100.0 * r.peak_change,
+                100.0 * r.strain_at_peak_change,
+                r.nonlinearity_change,
+                r.post_peak_slope_change
+            ),
+        })
+    })??;
+    crate::output::study::write_sensitivity(&study, &a.scene.display().to_string(), &a.out)
 }
 
 /// Checks one setting of a knob: a finite number in the knob's range, and a scene the scene

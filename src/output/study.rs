@@ -1,5 +1,6 @@
 //! The files of `cemdem study`: `error_vs_runtime.csv`, `error_vs_runtime.svg` and the
-//! report bundle in the output folder, and the cached reference beside it
+//! report bundle in the output folder (`sensitivity.csv`, `sensitivity.md` and `summary.json`
+//! for the sensitivity study), and the cached reference beside it
 //! (`<out>.reference.json`, `<out>.reference-<knob>.json`), keyed by the fingerprint of the
 //! code version, the model revision, the study's settings and the scene text.
 
@@ -13,6 +14,7 @@ use crate::error::Result;
 use crate::fingerprint::Fingerprint;
 use crate::report::error_svg::{cycle_jump_svg, monotonic_study_svg};
 use crate::study::cycle_jump::{CycleJumpStudy, JumpReference};
+use crate::study::sensitivity::Sensitivity;
 use crate::study::{Errors, MonotonicKnob, MonotonicStudy, Outcome};
 
 /// A cached result and the key it was made under.
@@ -195,5 +197,69 @@ pub fn write_cycle_jump_study(s: &CycleJumpStudy, scene: &str, out: &Path) -> Re
     )?;
     dir.commit()?;
     write_index(out, "cemdem study — figures")?;
+    Ok(())
+}
+
+/// Writes a sensitivity study of `scene`: `sensitivity.csv`, `sensitivity.md` (the table)
+/// and `summary.json`.
+pub fn write_sensitivity(s: &Sensitivity, scene: &str, out: &Path) -> Result<()> {
+    let dir = OutputDir::create(out)?;
+    let mut csv = String::from(
+        "field,change,peak_mpa,strain_at_peak,pre_peak_nonlinearity,post_peak_slope,\
+         peak_change,strain_at_peak_change,nonlinearity_change,post_peak_slope_change\n",
+    );
+    let mut md = format!(
+        "# Sensitivity of the curve shape: {scene}\n\nOne `[material]` field at a time, the mean over {} packings. Peak and strain at peak as a change against the scene; pre-peak non-linearity (1 − secant at peak / secant at 40 %) and post-peak slope (over peak / strain at peak) as a difference.\n\n| field | change | peak | strain at peak | pre-peak non-linearity | post-peak slope |\n|---|---|---|---|---|---|\n",
+        s.samples
+    );
+    for r in &s.rows {
+        let (field, change) = r
+            .setting
+            .as_ref()
+            .map_or(("(scene)", "–".to_string()), |x| {
+                (x.field, x.change.clone())
+            });
+        csv.push_str(&format!(
+            "{field},{change},{:.6},{:.6e},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}\n",
+            r.shape.peak * 1e-6,
+            r.shape.strain_at_peak,
+            r.shape.pre_peak_nonlinearity,
+            r.shape.post_peak_slope,
+            r.peak_change,
+            r.strain_at_peak_change,
+            r.nonlinearity_change,
+            r.post_peak_slope_change
+        ));
+        if r.setting.is_none() {
+            md.push_str(&format!(
+                "| (scene) | – | {:.4} MPa | {:.3e} | {:.3} | {:.3} |\n",
+                r.shape.peak * 1e-6,
+                r.shape.strain_at_peak,
+                r.shape.pre_peak_nonlinearity,
+                r.shape.post_peak_slope
+            ));
+        } else {
+            md.push_str(&format!(
+                "| {field} | {change} | {:+.0} % | {:+.0} % | {:+.3} | {:+.3} |\n",
+                100.0 * r.peak_change,
+                100.0 * r.strain_at_peak_change,
+                r.nonlinearity_change,
+                r.post_peak_slope_change
+            ));
+        }
+    }
+    if !s.left_out.is_empty() {
+        md.push_str("\nLeft out (refused by the material rules at this scene):\n\n");
+        for (x, why) in &s.left_out {
+            md.push_str(&format!("- {} {}: {why}\n", x.field, x.change));
+        }
+    }
+    write_file(&dir.file("sensitivity.csv"), csv.as_bytes())?;
+    write_file(&dir.file("sensitivity.md"), md.as_bytes())?;
+    write_file(
+        &dir.file("summary.json"),
+        serde_json::to_string_pretty(s)?.as_bytes(),
+    )?;
+    dir.commit()?;
     Ok(())
 }

@@ -16,6 +16,7 @@
 //! [`cycle_jump`].
 
 pub mod cycle_jump;
+pub mod sensitivity;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
