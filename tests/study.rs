@@ -77,3 +77,42 @@ fn time_step_study_writes_errors_a_pareto_front_and_caches_its_reference() {
     let (ok, err) = study(&out);
     assert!(ok && err.contains("reference from"), "{err}");
 }
+
+/// `cemdem study sensitivity`: one row per change of every `[material]` field, and the
+/// physics the shape must show on the tiny beam: wider bonds and stronger bonds make a
+/// stronger beam, narrower ones and no bond bending a weaker one.
+#[test]
+fn sensitivity_study_moves_the_peak_the_way_the_bonds_do() {
+    let out = std::env::temp_dir().join(format!("cemdem-sens-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = Command::new(env!("CARGO_BIN_EXE_cemdem"))
+        .args([
+            "study",
+            "sensitivity",
+            "tests/data/tiny_monotonic.toml",
+            "--samples",
+            "1",
+            "--threads",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sensitivity.csv")).unwrap();
+    let peak = |field: &str, change: &str| -> f64 {
+        csv.lines()
+            .find(|l| l.starts_with(&format!("{field},{change},")))
+            .and_then(|l| l.split(',').nth(6))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no row {field} {change} in\n{csv}"))
+    };
+    assert!(csv.lines().count() >= 1 + 1 + 17, "{csv}");
+    assert!(peak("bond_width_ratio", "× 1.5") > 0.2);
+    assert!(peak("bond_width_ratio", "× 0.5") < -0.2);
+    assert!(peak("tensile_strength_kpa", "× 2") > 0.1);
+    assert!(peak("bond_bending", "off") < -0.05);
+    assert!(out.join("sensitivity.md").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
