@@ -31,6 +31,10 @@ pub struct TwinArgs {
     /// Cyclic scenes: stress ratios (every seed at every ratio).
     #[arg(long, value_delimiter = ',')]
     pub stress_ratios: Vec<f64>,
+    /// Monotonic scenes: relative sd of multiplicative Gaussian noise on every stress value
+    /// (0: none; 0.02 is 2 %), seeded by the packing seed and stated in each file's header.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -38,6 +42,7 @@ pub struct TwinArgs {
 
 /// Executes `cemdem twin`.
 pub fn execute(a: &TwinArgs) -> Result<(), Error> {
+    super::args::number("--noise", a.noise, 0.0, 0.5, false)?;
     args::threads("--threads", a.threads)?;
     args::stress_ratios("--stress-ratios", &a.stress_ratios)?;
     let mut scene = Scene::load(&a.scene)?;
@@ -67,7 +72,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
     scene.file.outputs.cracks_svg = false;
     scene.file.outputs.report_svg = false;
     let cmd = format!(
-        "cemdem twin {} --seeds {} --out {}{}{}",
+        "cemdem twin {} --seeds {} --out {}{}{}{}",
         a.scene.display(),
         a.seeds
             .iter()
@@ -91,7 +96,12 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                     .collect::<Vec<_>>()
                     .join(",")
             )
-        }
+        },
+        if a.noise > 0.0 {
+            format!(" --noise {}", a.noise)
+        } else {
+            String::new()
+        },
     );
     let req = TwinRequest {
         scene,
@@ -99,6 +109,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
         stress_ratios: a.stress_ratios.clone(),
         command: cmd,
         out: a.out.clone(),
+        noise: a.noise,
     };
     super::with_threads(a.threads, || {
         write_twin_data(&req, &mut |m| eprintln!("{m}"))

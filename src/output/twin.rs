@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use super::files::write_file_atomic;
@@ -24,6 +25,9 @@ pub struct TwinRequest {
     pub command: String,
     /// Output folder.
     pub out: PathBuf,
+    /// Monotonic curves: relative sd of the multiplicative Gaussian noise on each stress
+    /// value (0: none); the generator is seeded by the packing seed.
+    pub noise: f64,
 }
 
 /// Runs the twin beams and writes their files (`beam_<seed>.csv`, or `sn.csv` and
@@ -33,9 +37,17 @@ pub struct TwinRequest {
 pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Result<()> {
     let cmd = &req.command;
     std::fs::create_dir_all(&req.out).map_err(|e| crate::error::Error::io(&req.out, e))?;
+    let noise = if req.noise > 0.0 {
+        format!(
+            "stress × (1 + {} N(0, 1)), independent per point, ChaCha8 seeded by the packing seed",
+            req.noise
+        )
+    } else {
+        "no noise added".into()
+    };
     let head = |what: &str, seed: Option<u64>| {
         format!(
-            "# GENERATED twin data, not measured: {what} of cemdem {} ({}).\n# Made by: {cmd}\n# Packing seed: {}; material as in the scene with the --set values; no noise added.\n",
+            "# GENERATED twin data, not measured: {what} of cemdem {} ({}).\n# Made by: {cmd}\n# Packing seed: {}; material as in the scene with the --set values; {noise}.\n",
             env!("CARGO_PKG_VERSION"),
             req.scene.path.display(),
             seed.map_or("see each row's beam".into(), |s| s.to_string()),
@@ -63,6 +75,7 @@ pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Resul
                     }
                 };
                 let dims = r.rig.dims();
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
                 let mut t = head("monotonic four-point bending", Some(s));
                 t.push_str("flexural_strain,flexural_stress_mpa\n");
                 let mut last = 0.0;
@@ -73,10 +86,16 @@ pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Resul
                         continue;
                     }
                     last = e;
+                    let factor = if req.noise > 0.0 {
+                        let z: f64 = rng.sample(rand_distr::StandardNormal);
+                        1.0 + req.noise * z
+                    } else {
+                        1.0
+                    };
                     t.push_str(&format!(
                         "{:.6e},{:.6e}\n",
                         e,
-                        (dims.flexural_stress(p.load) * 1e-6).max(0.0)
+                        (dims.flexural_stress(p.load) * 1e-6 * factor).max(0.0)
                     ));
                 }
                 let path = req.out.join(format!("beam_{s}.csv"));
