@@ -493,3 +493,53 @@ impl cemdem::calibrate::CampaignObserver for Quiet {
     fn progress(&self, _: &str, _: usize, _: usize) {}
     fn note(&self, _: &str) {}
 }
+
+/// `cemdem twin --noise`: the header states the noise, every stress moves by about its sd,
+/// and the same seed gives the same file.
+#[test]
+fn twin_noise_is_stated_seeded_and_of_the_size_asked() {
+    let d = dir("noise");
+    let make = |name: &str, noise: &str| -> Vec<(f64, f64)> {
+        let out = d.join(name);
+        let o = cemdem(&[
+            "twin",
+            SCENE,
+            "--seeds",
+            "101",
+            "--out",
+            out.to_str().unwrap(),
+            "--noise",
+            noise,
+            "--threads",
+            "1",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(out.join("beam_101.csv")).unwrap();
+        if noise != "0" {
+            assert!(text.contains(&format!("1 + {noise} N(0, 1)")), "{text}");
+        }
+        text.lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("flexural"))
+            .map(|l| {
+                let (a, b) = l.split_once(',').unwrap();
+                (a.parse().unwrap(), b.parse().unwrap())
+            })
+            .collect()
+    };
+    let clean = make("clean", "0");
+    let noisy = make("noisy", "0.02");
+    assert_eq!(make("again", "0.02"), noisy);
+    assert_eq!(clean.len(), noisy.len());
+    let rel: Vec<f64> = clean
+        .iter()
+        .zip(&noisy)
+        .filter(|(c, _)| c.1 > 1e-3)
+        .map(|(c, n)| n.1 / c.1 - 1.0)
+        .collect();
+    let sd = (rel.iter().map(|r| r * r).sum::<f64>() / rel.len() as f64).sqrt();
+    assert!(
+        (0.015..0.025).contains(&sd),
+        "noise sd {sd} over {} points",
+        rel.len()
+    );
+}
