@@ -543,3 +543,100 @@ fn twin_noise_is_stated_seeded_and_of_the_size_asked() {
         rel.len()
     );
 }
+
+/// The twin test at real-material scale: eight beams at E0 = 20 GPa, σt0 = C0 = 900 kPa (a
+/// 10 GPa, 1.2 MPa beam), bounds a decade wide around them. Stage 1 runs every DEM test at
+/// the scene's 1.55 GPa and fits the stress scale (every run record carries it), recovers
+/// each parameter it calls identifiable within 10 %, and brackets every truth by its 95 %
+/// range.
+#[test]
+fn real_scale_twin_is_recovered_through_the_stress_scale() {
+    let d = dir("real");
+    let o = cemdem(&[
+        "twin",
+        SCENE,
+        "--seeds",
+        "101,102,103,104,105,106,107,108",
+        "--out",
+        d.to_str().unwrap(),
+        "--set",
+        "contact_modulus_gpa=20,cohesion_kpa=900,tensile_strength_kpa=900",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scene = std::fs::canonicalize(SCENE).unwrap();
+    let curves: Vec<String> = (101..=108)
+        .map(|s| format!("\"{}\"", d.join(format!("beam_{s}.csv")).display()))
+        .collect();
+    let camp = d.join("campaign.toml");
+    std::fs::write(
+        &camp,
+        format!(
+            r#"name = "twin_test_real"
+seed = 77
+fidelity = "screening"
+
+[monotonic]
+scene = "{}"
+curves = [{}]
+specimens = 4
+initial_points = 20
+infill_points = 6
+confirm_specimens = 4
+
+[[monotonic.parameters]]
+name = "contact_modulus_gpa"
+lower = 5.0
+upper = 50.0
+scale = "log"
+truth = 20.0
+
+[[monotonic.parameters]]
+name = "tensile_strength_kpa"
+also = ["cohesion_kpa"]
+lower = 300.0
+upper = 3000.0
+scale = "log"
+truth = 900.0
+"#,
+            scene.display(),
+            curves.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = cemdem(&[
+        "calibrate",
+        camp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    let mut identifiable = 0;
+    for p in s["monotonic"]["parameters"].as_array().unwrap() {
+        let (v, t) = (
+            p["value"].as_f64().unwrap(),
+            p["true_value"].as_f64().unwrap(),
+        );
+        let (lo, hi) = (
+            p["range95"][0].as_f64().unwrap(),
+            p["range95"][1].as_f64().unwrap(),
+        );
+        assert!(
+            lo <= t && t <= hi,
+            "{}: truth {t} outside {lo}–{hi}",
+            p["name"]
+        );
+        if p["identifiable"].as_bool().unwrap() {
+            identifiable += 1;
+            assert!((v / t - 1.0).abs() < 0.10, "{}: {v} against {t}", p["name"]);
+        }
+    }
+    assert!(identifiable >= 1, "{s}");
+    let records = std::fs::read_to_string(out.join("evaluations.jsonl")).unwrap();
+    let scaled = records
+        .lines()
+        .filter(|l| l.contains("\"monotonic\"") && !l.contains("infeasible"))
+        .all(|l| l.contains("stress_scale"));
+    assert!(scaled, "a stage-1 run without a fitted stress scale");
+}
