@@ -378,3 +378,45 @@ fn the_full_size_beam_at_sr_077_gets_through_its_first_static_cycle_near_the_exp
     assert!(r.result.no_equilibrium.is_none());
     assert_eq!(r.result.cycles.len(), 1);
 }
+
+/// The stress-scale invariance of a cyclic test, on which a stage-2 calibration at the
+/// reference stiffness rests: E0, σt0, C0 and P_ult times λ = 4 with the Paris C times
+/// λ^−m (the same rate at the λ-times larger ΔK), and the period halved, give the same
+/// cycles with every load and modulus times 4, to the last bit, while tiring bonds
+/// accumulate fatigue damage. (P_ult is given: its monotonic test has a fixed 1 ms ramp,
+/// which does not scale.)
+#[test]
+fn a_cyclic_test_scales_with_the_material_and_the_paris_coefficient() {
+    let lambda: f64 = 4.0;
+    let base = scene(|s| {
+        let t = test_mut(s);
+        t.max_cycles = 6.0;
+        t.jump_damage = 0.0;
+        t.ultimate_load_n = Some(16.0);
+    });
+    let scaled = scene(|s| {
+        let m = &mut s.file.material;
+        m.contact_modulus_gpa *= lambda;
+        m.tensile_strength_kpa *= lambda;
+        m.cohesion_kpa *= lambda;
+        let f = s.file.fatigue.as_mut().unwrap();
+        f.paris_c *= lambda.powf(-f.paris_m);
+        let t = test_mut(s);
+        t.max_cycles = 6.0;
+        t.jump_damage = 0.0;
+        t.period_ms /= lambda.sqrt();
+        t.ultimate_load_n = Some(16.0 * lambda);
+    });
+    let (a, b) = (run(&base), run(&scaled));
+    assert_eq!(a.result.cycles.len(), b.result.cycles.len());
+    assert!(a.result.cycles.len() >= 6);
+    for (p, q) in a.result.cycles.iter().zip(&b.result.cycles) {
+        assert_eq!(p.cycle, q.cycle);
+        assert_eq!(p.max_deflection, q.max_deflection, "cycle {}", p.cycle);
+        assert_eq!(lambda * p.peak_load, q.peak_load, "cycle {}", p.cycle);
+        assert_eq!(lambda * p.modulus, q.modulus, "cycle {}", p.cycle);
+    }
+    // The fatigue law acted: the modulus fell over the cycles.
+    let (first, last) = (&a.result.cycles[0], a.result.cycles.last().unwrap());
+    assert!(last.modulus < first.modulus, "{} → {}", first.modulus, last.modulus);
+}
