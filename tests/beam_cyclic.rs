@@ -418,5 +418,10 @@ fn a_cyclic_test_scales_with_the_material_and_the_paris_coefficient() {
     }
     // The fatigue law acted: the modulus fell over the cycles.
     let (first, last) = (&a.result.cycles[0], a.result.cycles.last().unwrap());
-    assert!(last.modulus < first.modulus, "{} → {}", first.modulus, last.modulus);
+    assert!(
+        last.modulus < first.modulus,
+        "{} → {}",
+        first.modulus,
+        last.modulus
+    );
 }

@@ -51,6 +51,14 @@ name = "contact_modulus_gpa"
 lower = 1.5485
 upper = 1.5515
 
+# With the strengths free too, stage 1 fits the stress scale, and stage 2 runs at the
+# reference stiffness with Paris C × λ^m.
+[[monotonic.parameters]]
+name = "tensile_strength_kpa"
+also = ["cohesion_kpa"]
+lower = 73.9
+upper = 74.1
+
 [fatigue]
 scene = "{cyc}"
 sn = "{sn}"
@@ -94,6 +102,23 @@ fn fatigue_stage_runs_end_to_end_with_its_noise_from_the_data_scatter() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&out);
     let f = &s["fatigue"];
+    // Stage 2 ran at the reference stiffness, λ from stage 1 (within the bounds' 0.1 %); the
+    // calibrated cyclic scene holds the physical material and the searched Paris C.
+    let lambda = s["fatigue_stress_scale"]
+        .as_f64()
+        .expect("stage 2 at the reference");
+    assert!((lambda - 1.0).abs() < 2e-3, "λ {lambda}");
+    let cyclic = std::fs::read_to_string(out.join("calibrated_cyclic.toml")).unwrap();
+    let value = |key: &str| -> f64 {
+        cyclic
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{key} = ")))
+            .and_then(|v| v.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no {key} in\n{cyclic}"))
+    };
+    let e0 = s["monotonic"]["parameters"][0]["value"].as_f64().unwrap();
+    assert!((value("contact_modulus_gpa") / e0 - 1.0).abs() < 1e-6);
 
     // The data's scatter, as pooled from the S–N file, and the noise scale built on it.
     let sigma = (30f64 / 12.0).log10() / 2f64.sqrt();
@@ -122,26 +147,44 @@ fn fatigue_stage_runs_end_to_end_with_its_noise_from_the_data_scatter() {
         let n = r["lives"][0]["cycles"].as_f64().unwrap();
         (((n / 12.0).log10().powi(2) + (n / 30.0).log10().powi(2)) / 2.0).sqrt()
     };
-    for (field, purpose) in [
-        ("misfit_calibration_packings", "optimum"),
-        ("misfit_fresh_packings", "confirm"),
+    // The calibrated point is the surrogate optimum's run, or the best evaluated point when
+    // its DEM misfit is lower (`choice`).
+    let chosen = if f["choice"] == "surrogate_optimum" {
+        record("optimum")
+    } else {
+        records
+            .iter()
+            .filter(|r| r["stage"] == "fatigue" && r["purpose"] != "confirm")
+            .filter(|r| r["misfit"].is_number())
+            .min_by(|a, b| {
+                a["misfit"]
+                    .as_f64()
+                    .unwrap()
+                    .total_cmp(&b["misfit"].as_f64().unwrap())
+            })
+            .unwrap()
+    };
+    for (field, r) in [
+        ("misfit_calibration_packings", chosen),
+        ("misfit_surrogate_optimum", record("optimum")),
+        ("misfit_fresh_packings", record("confirm")),
     ] {
         let reported = f[field].as_f64().unwrap();
-        let recomputed = sn_misfit(record(purpose));
+        let recomputed = sn_misfit(r);
         assert!(
             (reported - recomputed).abs() < 1e-12,
             "{field}: {reported} vs {recomputed}"
         );
     }
 
-    // One free Paris parameter: no C–m pivot. The calibrated value is the point the optimum
+    // One free Paris parameter: no C–m pivot. The calibrated value is the point the chosen
     // record ran, and its precision is the posterior sd of ln C: the unit-cube sd times the
     // log range of the bounds.
     assert!(f["paris_pivot"].is_null());
     let c = &f["parameters"][0];
     assert_eq!(c["name"], "paris_c");
     let value = c["value"].as_f64().unwrap();
-    assert_eq!(record("optimum")["params"][0][1].as_f64(), Some(value));
+    assert_eq!(chosen["params"][0][1].as_f64(), Some(value));
     let (sd_unit, rel_sd) = (
         c["sd_unit"].as_f64().unwrap(),
         c["relative_sd"].as_f64().unwrap(),

@@ -75,6 +75,7 @@ pub fn direct_nelder_mead(
         executor: None,
         // The baseline searches every parameter with the DEM.
         scale: None,
+        paris_scale: None,
     };
     let x0: Vec<f64> = start.iter().map(|v| v.clamp(0.0, 0.75)).collect();
     // The outcome is filled in as the search runs.

@@ -43,6 +43,10 @@ pub struct StageContext<'a> {
     /// then its reduced parameters, every run is at the scene's E0, and each point's λ is
     /// fitted to its curve (or fixed, for a confirmation).
     pub scale: Option<StressScale>,
+    /// Stage 2 after a reduced stage 1: the stage-1 stress scale λ. The scene's material is
+    /// then the reference one (stresses / λ), and every run's Paris C is the searched C
+    /// times λ^m, which gives the same rate at the reference's λ-times smaller ΔK.
+    pub paris_scale: Option<f64>,
 }
 
 /// Evaluates the points of a batch somewhere else (a Slurm job array), for
@@ -80,6 +84,9 @@ pub struct PointJob {
     /// The stress-scale reduction (stage 1), if the stage uses it.
     #[serde(default)]
     pub scale: Option<StressScale>,
+    /// Stage 2 at the reference stiffness: the stage-1 stress scale λ.
+    #[serde(default)]
+    pub paris_scale: Option<f64>,
 }
 
 /// The data of a [`PointJob`] (owned [`StageData`]).
@@ -167,6 +174,7 @@ pub fn evaluate_job(job: &PointJob) -> Result<Evaluation> {
         data,
         executor: None,
         scale: job.scale.clone(),
+        paris_scale: job.paris_scale,
     };
     let k = ctx.point_key(&job.unit, &job.seeds);
     if k != job.key {
@@ -301,6 +309,7 @@ impl StageContext<'_> {
                 },
             },
             scale: self.scale.clone(),
+            paris_scale: self.paris_scale,
         }
     }
 
@@ -315,9 +324,11 @@ impl StageContext<'_> {
             },
             // Stage-2 results depend on the stage-1 material of the scene, and on the caps.
             StageData::Fatigue { caps, .. } => format!(
-                "{revision} {:?}{}",
+                "{revision} {:?}{}{}",
                 self.scene.file.material,
-                caps.map_or(String::new(), |c| format!(" caps {c:?}"))
+                caps.map_or(String::new(), |c| format!(" caps {c:?}")),
+                self.paris_scale
+                    .map_or(String::new(), |l| format!(" paris scale {l:?}"))
             ),
         };
         key(self.stage, u, seeds, &self.fidelity, &context)
@@ -384,6 +395,9 @@ impl StageContext<'_> {
         let start = Instant::now();
         let mut file = self.scene.file.clone();
         let params = apply(&mut file, self.params, u);
+        if let (Some(l), Some(f)) = (self.paris_scale, file.fatigue.as_mut()) {
+            f.paris_c *= l.powf(f.paris_m);
+        }
         let mut e = Evaluation {
             key: k,
             stage: self.stage.to_string(),

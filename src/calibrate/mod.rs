@@ -169,6 +169,10 @@ pub struct CalibrationSummary {
     /// The stage-1 bounds derived from the data (those the campaign left out), if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub derived_bounds: Option<params::DerivedBounds>,
+    /// After a reduced stage 1: the stress scale λ at which stage 2 ran its DEM tests at the
+    /// reference stiffness (stage-1 strengths / λ, Paris C × λ^m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fatigue_stress_scale: Option<f64>,
     /// Stage 1.
     pub monotonic: StageSummary,
     /// Stage 2.
@@ -303,6 +307,7 @@ fn run_stage(spec: &StageSpec, observer: &dyn CampaignObserver) -> Result<StageR
             data: ctx.data,
             executor: ctx.executor,
             scale: Some(sc.with_fixed(l)),
+            paris_scale: ctx.paris_scale,
         }),
         _ => None,
     };
@@ -417,14 +422,47 @@ pub fn run_campaign_with(
         &m.parameters,
         &one.calibrated_unit,
     );
+    // After a reduced stage 1, stage 2 runs at the reference stiffness too: the stage-1
+    // material with its stresses / λ, and each run's Paris C times λ^m.
+    let lambda = reduction
+        .as_ref()
+        .and_then(|_| calibrated_scale(&one.search));
+    let reference_values: Option<Vec<(String, f64)>> =
+        reduction.as_ref().zip(lambda).map(|(r, l)| {
+            stage1_values
+                .iter()
+                .map(|(name, v)| {
+                    let v = if name == scale::MODULUS {
+                        r.reference_modulus_gpa
+                    } else if r
+                        .original
+                        .iter()
+                        .find(|p| &p.name == name)
+                        .is_some_and(|p| p.fields().all(|f| scale::STRENGTHS.contains(&f)))
+                    {
+                        v / l
+                    } else {
+                        *v
+                    };
+                    (name.clone(), v)
+                })
+                .collect()
+        });
     let mut two = None;
     if let Some(f) = &c.fatigue {
+        if let Some(l) = lambda {
+            observer.note(&format!(
+                "{}: stage 2 runs at the scene's E0 too, the stage-1 strengths / {l:.4} and each run's Paris C × {l:.4}^m (the same lives)",
+                c.path.display()
+            ));
+        }
         let t = fatigue_stage(
             c,
             f,
             db,
             &fidelity,
             &stage1_values,
+            lambda.zip(reference_values.as_deref()),
             opts.targets.1,
             observer,
             executor,
@@ -443,6 +481,7 @@ pub fn run_campaign_with(
         campaign_file: c.path.display().to_string(),
         fidelity,
         derived_bounds: c.derived_bounds.clone(),
+        fatigue_stress_scale: lambda.filter(|_| c.fatigue.is_some()),
         monotonic: one.summary.clone(),
         fatigue: two.as_ref().map(|t| t.run.summary.clone()),
         sn_static_failures: c
@@ -498,6 +537,7 @@ fn monotonic_stage<'a>(
             data: StageData::Monotonic(target),
             executor,
             scale: reduction.cloned(),
+            paris_scale: None,
         },
         plan: SearchPlan {
             dims: d,
@@ -530,8 +570,8 @@ struct FatigueStageRun {
 /// material; P_ult of every packing first (from the store, or a monotonic DEM run).
 ///
 /// Long because stage 2 first runs P_ult on every packing and builds its caps and noise scale.
-// Each argument is one input of the stage (campaign, data, store, fidelity, stage-1 result,
-// target, observer, executor); a struct would only rename them.
+// Each argument is one input of the stage (campaign, data, store, fidelity, stage-1 result
+// and its reference, target, observer, executor); a struct would only rename them.
 #[allow(clippy::too_many_arguments)]
 fn fatigue_stage(
     c: &Campaign,
@@ -539,20 +579,28 @@ fn fatigue_stage(
     db: &dyn RunStore,
     fidelity: &str,
     stage1_values: &[(String, f64)],
+    reference: Option<(f64, &[(String, f64)])>,
     target_misfit: f64,
     observer: &dyn CampaignObserver,
     executor: Option<&dyn PointExecutor>,
 ) -> Result<FatigueStageRun> {
     let m = &c.file.monotonic;
     let st = &f.stage;
-    let mut scene = f.scene.clone();
-    for (name, v) in stage1_values {
-        if let Some(p) = m.parameters.iter().find(|p| &p.name == name) {
-            for field in p.fields() {
-                params::set(&mut scene.file, field, *v);
+    let with = |values: &[(String, f64)]| {
+        let mut scene = f.scene.clone();
+        for (name, v) in values {
+            if let Some(p) = m.parameters.iter().find(|p| &p.name == name) {
+                for field in p.fields() {
+                    params::set(&mut scene.file, field, *v);
+                }
             }
         }
-    }
+        scene
+    };
+    // The runs' scene (the reference material after a reduced stage 1), and the calibrated
+    // material's.
+    let scene = with(reference.map_or(stage1_values, |r| r.1));
+    let physical = with(stage1_values);
     for t in &f.static_failures {
         observer.note(&format!(
             "{}: the S–N test at SR {} that failed after {} cycle(s) is a static failure (≤ fatigue.static_failure_cycles = {}): left out of the fit",
@@ -613,6 +661,7 @@ fn fatigue_stage(
             },
             executor,
             scale: None,
+            paris_scale: reference.map(|r| r.0),
         },
         plan: SearchPlan {
             dims: d,
@@ -631,7 +680,7 @@ fn fatigue_stage(
     let mut run = run_stage(&spec, observer)?;
     // The P_ult runs count among the stage's DEM runs.
     run.summary.dem_runs += all_seeds.len();
-    let mut calibrated = scene.clone();
+    let mut calibrated = physical;
     params::apply(&mut calibrated.file, &st.parameters, &run.calibrated_unit);
     Ok(FatigueStageRun {
         run,
