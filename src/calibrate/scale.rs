@@ -146,6 +146,27 @@ impl StressScale {
             .collect()
     }
 
+    /// The reference material of calibrated `values` (the campaign's parameters by name) at
+    /// scale `lambda`: E0 the reference's, the strengths divided by λ, the rest as they are.
+    pub fn reference_values(&self, values: &[(String, f64)], lambda: f64) -> Vec<(String, f64)> {
+        values
+            .iter()
+            .map(|(name, v)| {
+                let slot = self
+                    .original
+                    .iter()
+                    .position(|p| &p.name == name)
+                    .map(|k| self.map[k]);
+                let v = match slot {
+                    Some(None) => self.reference_modulus_gpa,
+                    Some(Some(k)) if self.is_strength(k) => v / lambda,
+                    _ => *v,
+                };
+                (name.clone(), v)
+            })
+            .collect()
+    }
+
     /// The campaign's unit coordinates (its order) of reduced point `u` at scale `lambda`.
     pub fn original_unit(&self, u: &[f64], lambda: f64) -> Vec<f64> {
         self.original
@@ -215,6 +236,11 @@ mod tests {
         far[1] = 1.0;
         let (lo, hi) = s.lambda_range(&far);
         assert!(lo > hi, "{lo} {hi}");
+        // The reference material of the physical values: back to u at the reference.
+        let reference = s.reference_values(&phys, lambda);
+        assert!((reference[0].1 - e_ref).abs() < 1e-12);
+        assert!((reference[1].1 / s.reduced[0].value(u[0]) - 1.0).abs() < 1e-12);
+        assert_eq!(reference[3].1, phys[3].1);
         // Fixed λ: the range is that λ, or empty outside the bounds.
         assert_eq!(s.with_fixed(lambda).lambda_range(&u), (lambda, lambda));
         let (lo, hi) = s.with_fixed(100.0).lambda_range(&u);
