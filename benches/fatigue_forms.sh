@@ -17,6 +17,8 @@
 #       (the half-size beam; each run measures P_ult of its packing first)
 #   PARIS_M=8 PARIS_C=4.7e-35 SCENE=… bash benches/fatigue_forms.sh /tmp/m8 damage_only
 #       (another Paris exponent and coefficient than the scene's 1.2 and 1.8e-11)
+#   TRANSITION_DAMAGE=0.3 … damage_only_transition
+#       (D_t of the transition ΔK; default the scene's, 0.5)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-reports/fatigue_forms}
@@ -44,6 +46,7 @@ declare -A VARIANTS=(
     [damage_only_effective]="effective damage_only fixed"
     [damage_only_crack_length]="crack_length damage_only fixed"
     [force_preserving_effective]="effective force_preserving fixed"
+    [damage_only_transition]="transition damage_only fixed"
 )
 # P_ult (N) of packings 1–3 (reports/four_point_cyclic*/summary.json, ultimate_load_n).
 declare -A PULT=([1]=61.318116453959256 [2]=27.31766985683662 [3]=42.16675334494762)
@@ -69,12 +72,16 @@ for name in "${names[@]}"; do
             [ -n "${PULT[$s]:-}" ] || { echo "no P_ult for packing $s" >&2; exit 2; }
             pult="\nultimate_load_n = ${PULT[$s]}"
         fi
+        extra=""
+        if [ "$si" = transition ] && [ -n "${TRANSITION_DAMAGE:-}" ]; then
+            extra="\ntransition_damage = $TRANSITION_DAMAGE"
+        fi
         sed -e "s|\"../gradings/|\"$grading|" \
             -e "s|^seed = 1|seed = $s|" \
             -e "s|^stress_ratio = 0.77|stress_ratio = $sr$pult|" \
             -e "s|^paris_c = 1.8e-11|paris_c = $paris_c|" \
             -e "s|^paris_m = 1.2|paris_m = $paris_m|" \
-            -e "s|^omega = 0.84|omega = 0.84\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"|" \
+            -e "s|^omega = 0.84|omega = 0.84\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"$extra|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
             "$scene_src" >"$scene"
         tasks+=("$scene $dir")

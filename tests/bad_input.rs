@@ -210,6 +210,12 @@ fn cyclic_scene_errors() {
     expect_error("form", &s, &["bogus", "damage_only", "force_preserving"]);
     let s = replace_line(&cyclic, "omega", "omega = 0.84\ninitial_crack = 1.5");
     expect_error("crack", &s, &["fatigue.initial_crack", "1.5", "(0, 1)"]);
+    let s = replace_line(&cyclic, "omega", "omega = 0.84\ntransition_damage = -0.1");
+    expect_error(
+        "transition",
+        &s,
+        &["fatigue.transition_damage", "-0.1", "[0, 1]"],
+    );
     // A crossing slack outside [0, 10).
     let s = replace_line(
         &cyclic,

@@ -202,8 +202,9 @@ pub struct FatigueSection {
     pub paris_m: f64,
     /// Fatigue criterion ω.
     pub omega: f64,
-    /// How the stress-intensity range is formed: `nominal`, `effective` (ligament stress) or
-    /// `crack_length` (docs/fatigue_law.md).
+    /// How the stress-intensity range is formed: `nominal`, `effective` (ligament stress),
+    /// `crack_length` or `transition` (nominal, then effective past `transition_damage`;
+    /// docs/fatigue_law.md).
     #[serde(default)]
     pub stress_intensity: StressIntensity,
     /// What fatigue damage does to a bond's displacements: `flow`, `damage_only` or
@@ -216,10 +217,17 @@ pub struct FatigueSection {
     /// Initial crack length as a fraction of the bond width, for `crack_length` (0–1).
     #[serde(default = "default_initial_crack")]
     pub initial_crack: f64,
+    /// Damage at which `transition` turns from the nominal to the effective ΔK (0–1).
+    #[serde(default = "default_transition_damage")]
+    pub transition_damage: f64,
 }
 
 fn default_initial_crack() -> f64 {
     FatigueForm::default().initial_crack
+}
+
+fn default_transition_damage() -> f64 {
+    FatigueForm::default().transition_damage
 }
 
 impl FatigueSection {
@@ -230,6 +238,7 @@ impl FatigueSection {
             displacement: self.displacement,
             criterion: self.criterion,
             initial_crack: self.initial_crack,
+            transition_damage: self.transition_damage,
         }
     }
 }

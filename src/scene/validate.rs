@@ -35,6 +35,19 @@ impl Checker<'_> {
         Err(self.err(section, key, format!("{v:?}"), &allowed))
     }
 
+    /// Closed interval [lo, hi].
+    fn closed(&self, section: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), InputError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            return Ok(());
+        }
+        Err(self.err(
+            section,
+            key,
+            format!("{v:?}"),
+            &format!("must be in [{lo}, {hi}]"),
+        ))
+    }
+
     /// Half-open interval [lo, hi).
     fn from(&self, section: &str, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), InputError> {
         if v.is_finite() && v >= lo && v < hi {
@@ -254,6 +267,13 @@ fn test(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
                     c.open("fatigue", "paris_m", fs.paris_m, 0.0, inf)?;
                     c.open("fatigue", "omega", fs.omega, 0.0, 1.0)?;
                     c.open("fatigue", "initial_crack", fs.initial_crack, 0.0, 1.0)?;
+                    c.closed(
+                        "fatigue",
+                        "transition_damage",
+                        fs.transition_damage,
+                        0.0,
+                        1.0,
+                    )?;
                 }
             }
         }

@@ -23,6 +23,14 @@ pub enum StressIntensity {
     /// the crack length, which speeds up as the crack grows; a₀/d is
     /// [`FatigueForm::initial_crack`].
     CrackLength,
+    /// Nominal below the transition damage D_t ([`FatigueForm::transition_damage`]),
+    /// effective above it: ΔK = Δσ_eq √(π d) · max(1, (1 − D_t)/(1 − D)). Distributed
+    /// micro-cracks in the cement, which shed their load as the bond softens, until they
+    /// coalesce at D_t into one crack whose intact ligament carries the stress. The rate of a
+    /// bond held at a fixed opening first falls with its damage and then stops falling; under
+    /// load shed from its neighbours it rises. `transition_damage` 1 is the nominal form, 0
+    /// the effective one. This form is a proposal of cemdem's, outside the seed's eqs. 9–13.
+    Transition,
 }
 
 /// What a fatigue damage increment does to the bond's irreversible displacements.
@@ -71,6 +79,9 @@ pub struct FatigueForm {
     /// Initial crack length as a fraction of the bond width, a₀/d, for
     /// [`StressIntensity::CrackLength`] (0 < a₀/d < 1).
     pub initial_crack: f64,
+    /// Damage D_t at which [`StressIntensity::Transition`] turns from the nominal to the
+    /// effective ΔK (0 ≤ D_t ≤ 1).
+    pub transition_damage: f64,
 }
 
 impl Default for FatigueForm {
@@ -80,6 +91,7 @@ impl Default for FatigueForm {
             displacement: FatigueDisplacement::Flow,
             criterion: FatigueCriterion::Fixed,
             initial_crack: 0.01,
+            transition_damage: 0.5,
         }
     }
 }
@@ -103,6 +115,15 @@ impl FatigueForm {
             StressIntensity::Nominal => 1.0,
             StressIntensity::Effective => (intact_static * (1.0 - df)).powf(-m),
             StressIntensity::CrackLength => df.max(self.initial_crack).powf(0.5 * m),
+            StressIntensity::Transition => {
+                let intact = intact_static * (1.0 - df);
+                let at = 1.0 - self.transition_damage;
+                if intact >= at {
+                    1.0
+                } else {
+                    (at / intact).powf(m)
+                }
+            }
         }
     }
 
@@ -116,6 +137,29 @@ impl FatigueForm {
         }
         let out = match self.stress_intensity {
             StressIntensity::Nominal => df + rho0 * cycles,
+            StressIntensity::Transition => {
+                // Nominal up to the fatigue damage at which 1 − D = 1 − D_t, then effective
+                // with the rate continuous there: dD_f/dN = ρ₀ ((1 − D_t)/((1 − D_s)(1 − D_f)))^m.
+                let at = 1.0 - self.transition_damage;
+                let df_t = 1.0 - at / intact_static.max(f64::MIN_POSITIVE);
+                let mut df = df;
+                let mut left = cycles;
+                if df < df_t {
+                    let to_t = (df_t - df) / rho0;
+                    if left <= to_t {
+                        return (df + rho0 * left).min(1.0);
+                    }
+                    df = df_t;
+                    left -= to_t;
+                }
+                let rate = rho0 * (at / intact_static).powf(m);
+                let x = (1.0 - df).powf(m + 1.0) - (m + 1.0) * rate * left;
+                if x <= 0.0 {
+                    1.0
+                } else {
+                    1.0 - x.powf(1.0 / (m + 1.0))
+                }
+            }
             StressIntensity::Effective => {
                 // d(1 − D_f)^(m+1)/dN = −(m + 1) ρ₀ (1 − D_s)^(−m).
                 let x =

@@ -264,6 +264,66 @@ fn crack_length_stress_intensity_life_of_one_contact() {
     }
 }
 
+/// Transition ΔK under constant nominal stress: the nominal rate ρ₀ until D = D_t, then the
+/// effective rate continuous there, ρ₀ ((1 − D_t)/(1 − D))^m. A bond that yields before D_t
+/// (at D = 1 − r0) lives the nominal life; one past it lives
+/// D_t/ρ₀ + ((1 − D_t)^(m+1) − r0^(m+1)) / ((m + 1) ρ₀ (1 − D_t)^m).
+#[test]
+fn transition_stress_intensity_life_of_one_contact() {
+    let mut f = form(
+        StressIntensity::Transition,
+        FatigueDisplacement::Flow,
+        FatigueCriterion::Fixed,
+    );
+    f.transition_damage = 0.05;
+    let l = law_with(f);
+    let (m, dt) = (l.fatigue.paris_m, f.transition_damage);
+    for r0 in [0.86, 0.9, 0.93, 0.97] {
+        let rho = rho0(&l, r0 * l.params.tensile_strength);
+        let n = if 1.0 - r0 <= dt {
+            (1.0 - r0) / rho
+        } else {
+            dt / rho
+                + ((1.0 - dt).powf(m + 1.0) - r0.powf(m + 1.0))
+                    / ((m + 1.0) * rho * (1.0 - dt).powf(m))
+        };
+        assert_eq!(stress_life(&l, r0), n.ceil() as u64, "r0 = {r0}");
+        // Between the effective life (shorter) and the nominal one.
+        assert!(n <= (1.0 - r0) / rho * (1.0 + 1e-12));
+        assert!(n >= (1.0 - r0.powf(m + 1.0)) / ((m + 1.0) * rho) * (1.0 - 1e-12));
+    }
+    // D_t = 1 is the nominal form and D_t = 0 the effective one, for any state.
+    let (nominal, effective) = (
+        form(
+            StressIntensity::Nominal,
+            FatigueDisplacement::Flow,
+            FatigueCriterion::Fixed,
+        ),
+        form(
+            StressIntensity::Effective,
+            FatigueDisplacement::Flow,
+            FatigueCriterion::Fixed,
+        ),
+    );
+    for (df, is) in [(0.0, 1.0), (0.2, 0.9), (0.6, 0.5)] {
+        let mut t = f;
+        t.transition_damage = 1.0;
+        assert_eq!(t.rate_factor(m, df, is), nominal.rate_factor(m, df, is));
+        assert_eq!(
+            t.integrate(m, 1e-3, df, is, 50.0),
+            nominal.integrate(m, 1e-3, df, is, 50.0)
+        );
+        t.transition_damage = 0.0;
+        let (a, b) = (t.rate_factor(m, df, is), effective.rate_factor(m, df, is));
+        assert!((a / b - 1.0).abs() < 1e-12, "{a} vs {b}");
+        let (a, b) = (
+            t.integrate(m, 1e-3, df, is, 50.0),
+            effective.integrate(m, 1e-3, df, is, 50.0),
+        );
+        assert!((a / b - 1.0).abs() < 1e-12, "{a} vs {b}");
+    }
+}
+
 /// One jump of N cycles gives the damage of N single cycles, for every ΔK form (the rate is
 /// integrated in closed form at constant nominal stress).
 #[test]
@@ -272,8 +332,11 @@ fn a_jump_integrates_the_paris_law_of_every_stress_intensity_form() {
         StressIntensity::Nominal,
         StressIntensity::Effective,
         StressIntensity::CrackLength,
+        StressIntensity::Transition,
     ] {
-        let f = form(si, FatigueDisplacement::Flow, FatigueCriterion::Fixed);
+        let mut f = form(si, FatigueDisplacement::Flow, FatigueCriterion::Fixed);
+        // The jump crosses the transition (1 − D = 0.9 (1 − D_f) reaches 1 − D_t = 0.88).
+        f.transition_damage = 0.12;
         let (m, rho, s) = (1.2, 2e-4, 0.9);
         let mut single = 0.003;
         for _ in 0..700 {
