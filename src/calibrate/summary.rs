@@ -36,7 +36,7 @@ pub struct FittedParameter {
     /// What to do about a value on a bound: the bound to widen, and a value to widen it to.
     pub advice: Option<String>,
     /// True when the data pin the value: `relative_sd` below 0.2 and the value not on a
-    /// bound ([`posterior::is_identifiable`]).
+    /// bound ([`super::posterior::is_identifiable`]).
     pub identifiable: bool,
     /// The value the twin data were generated with, if the campaign states it.
     pub true_value: Option<f64>,
@@ -80,8 +80,7 @@ pub struct StageSummary {
     /// Kish effective sample size of the posterior sampling.
     pub posterior_effective_samples: f64,
     /// When both Paris C and m are free: their best-determined combination, the Paris rate
-    /// C·ΔK*^m at the ΔK* whose rate best explains the evaluated misfits, with its range
-    /// ([`pivot`]).
+    /// C·ΔK*^m at the ΔK* whose rate best explains the evaluated misfits, with its range.
     pub paris_pivot: Option<ParisPivot>,
     /// Stage 1: whether the best fit is limited by the model rather than by packing
     /// scatter, and where its curve differs from the lab's ([`misfit::ModelForm`]).
