@@ -142,58 +142,36 @@ impl FatigueForm {
                 // with the rate continuous there: dD_f/dN = ρ₀ ((1 − D_t)/((1 − D_s)(1 − D_f)))^m.
                 let at = 1.0 - self.transition_damage;
                 let df_t = 1.0 - at / intact_static.max(f64::MIN_POSITIVE);
-                let mut df = df;
-                let mut left = cycles;
-                if df < df_t {
-                    let to_t = (df_t - df) / rho0;
-                    if left <= to_t {
-                        return (df + rho0 * left).min(1.0);
+                match linear_until(df, rho0, df_t, cycles) {
+                    Ok(done) => done,
+                    Err((df, left)) => {
+                        let rate = rho0 * (at / intact_static).powf(m);
+                        ligament(m, df, (m + 1.0) * rate * left)
                     }
-                    df = df_t;
-                    left -= to_t;
-                }
-                let rate = rho0 * (at / intact_static).powf(m);
-                let x = (1.0 - df).powf(m + 1.0) - (m + 1.0) * rate * left;
-                if x <= 0.0 {
-                    1.0
-                } else {
-                    1.0 - x.powf(1.0 / (m + 1.0))
                 }
             }
+            // d(1 − D_f)^(m+1)/dN = −(m + 1) ρ₀ (1 − D_s)^(−m).
             StressIntensity::Effective => {
-                // d(1 − D_f)^(m+1)/dN = −(m + 1) ρ₀ (1 − D_s)^(−m).
-                let x =
-                    (1.0 - df).powf(m + 1.0) - (m + 1.0) * rho0 * intact_static.powf(-m) * cycles;
-                if x <= 0.0 {
-                    1.0
-                } else {
-                    1.0 - x.powf(1.0 / (m + 1.0))
-                }
+                ligament(m, df, (m + 1.0) * rho0 * intact_static.powf(-m) * cycles)
             }
             StressIntensity::CrackLength => {
+                // Below the initial crack the rate is that of the initial crack.
                 let a0 = self.initial_crack;
-                let mut df = df;
-                let mut left = cycles;
-                if df < a0 {
-                    // Below the initial crack the rate is that of the initial crack.
-                    let rate = rho0 * a0.powf(0.5 * m);
-                    let to_a0 = (a0 - df) / rate;
-                    if left <= to_a0 {
-                        return (df + rate * left).min(1.0);
-                    }
-                    df = a0;
-                    left -= to_a0;
-                }
-                // dD_f/dN = ρ₀ D_f^(m/2): D_f^e grows by e ρ₀ per cycle, e = 1 − m/2.
-                let e = 1.0 - 0.5 * m;
-                if e.abs() < 1e-12 {
-                    df * (rho0 * left).exp()
-                } else {
-                    let y = df.powf(e) + e * rho0 * left;
-                    if y <= 0.0 {
-                        f64::INFINITY
-                    } else {
-                        y.powf(1.0 / e)
+                match linear_until(df, rho0 * a0.powf(0.5 * m), a0, cycles) {
+                    Ok(done) => done,
+                    Err((df, left)) => {
+                        // dD_f/dN = ρ₀ D_f^(m/2): D_f^e grows by e ρ₀ per cycle, e = 1 − m/2.
+                        let e = 1.0 - 0.5 * m;
+                        if e.abs() < 1e-12 {
+                            df * (rho0 * left).exp()
+                        } else {
+                            let y = df.powf(e) + e * rho0 * left;
+                            if y <= 0.0 {
+                                f64::INFINITY
+                            } else {
+                                y.powf(1.0 / e)
+                            }
+                        }
                     }
                 }
             }
@@ -230,5 +208,33 @@ impl FatigueForm {
                 (-open.0.max(0.0) * grow, -open.1 * grow)
             }
         }
+    }
+}
+
+/// Damage growing at the constant `rate` from `df` toward `until`: `Ok` with the damage after
+/// `cycles` if it does not get there, else `Err` with `until` and the cycles left.
+#[inline]
+fn linear_until(df: f64, rate: f64, until: f64, cycles: f64) -> Result<f64, (f64, f64)> {
+    if df >= until {
+        return Err((df, cycles));
+    }
+    let to_until = (until - df) / rate;
+    if cycles <= to_until {
+        Ok((df + rate * cycles).min(1.0))
+    } else {
+        Err((until, cycles - to_until))
+    }
+}
+
+/// The fatigue damage after (1 − D_f)^(m+1) has fallen by `fall` from its value at `df`: the
+/// effective-ΔK law dD_f/dN = ρ (1 − D_f)^(−m), over which it falls by (m + 1) ρ per cycle.
+/// 1 if the ligament is exhausted.
+#[inline]
+fn ligament(m: f64, df: f64, fall: f64) -> f64 {
+    let x = (1.0 - df).powf(m + 1.0) - fall;
+    if x <= 0.0 {
+        1.0
+    } else {
+        1.0 - x.powf(1.0 / (m + 1.0))
     }
 }
