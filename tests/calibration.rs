@@ -560,7 +560,9 @@ fn real_scale_twin_is_recovered_through_the_stress_scale() {
         "--out",
         d.to_str().unwrap(),
         "--set",
-        "contact_modulus_gpa=20,cohesion_kpa=900,tensile_strength_kpa=900",
+        // σt0 first: alone it breaks C0 > σt0·tan φ against the scene's C0 (74 kPa), so
+        // this also checks that `--set` applies every field before the scene's rules.
+        "contact_modulus_gpa=20,tensile_strength_kpa=900,cohesion_kpa=900",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let scene = std::fs::canonicalize(SCENE).unwrap();

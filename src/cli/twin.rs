@@ -65,7 +65,11 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
                 ),
             ));
         }
-        args::scene_rules("--set", s, &scene)?;
+    }
+    // Checked once all are set: a pair such as σt0 and C0 may pass the rule C0 > σt0·tan φ
+    // together and break it one at a time, whatever their order.
+    if !a.sets.is_empty() {
+        args::scene_rules("--set", a.sets.join(","), &scene)?;
     }
     crate::scene::material_params(&scene.file.material)
         .map_err(|why| bad("--set", a.sets.join(","), &why))?;
