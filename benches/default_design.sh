@@ -9,6 +9,11 @@
 #   bash benches/default_design.sh [out-dir] [seeds]
 #       (default reports/calibration/default_design, seeds 2026,2027,2028,2029,2030)
 #   CEMDEM=target/debug/cemdem VARIANTS="mixed" bash benches/default_design.sh /tmp/dd 2026
+#   GL_PYTHON=VENV/bin/python GL_SEEDS=0,1,2,3,4 bash benches/default_design.sh
+#       also runs GrainLearning 2.0.5 (benches/gl_stage1.py; VENV: a virtual environment with
+#       `pip install grainlearning==2.0.5`) on both problems, at each of GL_SEEDS; with
+#       GL_LOG=1 it samples the log-scale parameters in ln (variant grainlearning_log)
+#   GL_PROBLEMS=twin_real_monotonic GL_JOBS=1 …: that problem only, one point at a time
 #
 # Table: <out-dir>/runs_to_target.csv (campaign, variant, seed, DEM runs to the target, all
 # DEM runs, misfit on calibration and fresh packings) and the medians on stdout.
@@ -18,7 +23,7 @@ out=${1:-reports/calibration/default_design}
 seeds=${2:-2026,2027,2028,2029,2030}
 bin=${CEMDEM:-target/release/cemdem}
 [ -x "$bin" ] || cargo build --release
-variants=${VARIANTS:-default mixed}
+variants=${VARIANTS-default mixed}   # VARIANTS="" runs none (GrainLearning only)
 mkdir -p "$out"
 copy=""
 trap 'rm -f "$copy"' EXIT
@@ -41,6 +46,22 @@ for base in twin_small_monotonic twin_real_monotonic; do
     done
   done
 done
+if [ -n "${GL_PYTHON:-}" ]; then
+  gl=grainlearning
+  gl_flags=()
+  if [ -n "${GL_LOG:-}" ]; then gl=grainlearning_log; gl_flags=(--log); fi
+  for base in ${GL_PROBLEMS:-twin_small_monotonic twin_real_monotonic}; do
+    mkdir -p "$out/$base/$gl"
+    gl_seeds=${GL_SEEDS:-0,1,2,3,4}
+    for s in ${gl_seeds//,/ }; do
+      res="$out/$base/$gl/seed_$s.json"
+      [ -f "$res" ] && continue
+      "$GL_PYTHON" benches/gl_stage1.py "calibrations/$base.toml" --seed "$s" --bin "$bin" \
+        --jobs "${GL_JOBS:-2}" "${gl_flags[@]}" --out "$res" > "$out/$base/$gl/seed_$s.log" 2>&1 \
+        || { echo "failed: GrainLearning $base seed $s" >&2; rm -f "$res"; }
+    done
+  done
+fi
 python3 - "$out" <<'PY'
 import glob, json, os, statistics, sys
 out = sys.argv[1]
@@ -52,6 +73,13 @@ for f in sorted(glob.glob(f"{out}/*/*/seed_*/summary.json")):
     t = m["dem_runs_to_target"]
     rows.append(f"{base},{v},{seed[5:]},{'' if t is None else t},{s['dem_evaluations']},"
                 f"{m['misfit_calibration_packings']:.4f},{m['misfit_fresh_packings']:.4f}")
+    groups.setdefault((base, v), []).append(t)
+for f in sorted(glob.glob(f"{out}/*/grainlearning*/seed_*.json")):
+    base, v = f.split("/")[-3:-1]
+    r = json.loads(open(f).read())
+    t = r["dem_runs_to_target"]
+    rows.append(f"{base},{v},{r['seed']},{'' if t is None else t},{r['dem_runs']},"
+                f"{r['best_misfit']:.4f},")
     groups.setdefault((base, v), []).append(t)
 open(os.path.join(out, "runs_to_target.csv"), "w").write("\n".join(rows) + "\n")
 for (base, v), ts in sorted(groups.items()):

@@ -19,6 +19,9 @@
 #       (another Paris exponent and coefficient than the scene's 1.2 and 1.8e-11)
 #   TRANSITION_DAMAGE=0.3 … damage_only_transition
 #       (D_t of the transition ΔK; default the scene's, 0.5)
+#   OMEGA=0.92 FAILURE_RATIO=0.05 …
+#       (the fatigue criterion ω instead of the scene's 0.84; the modulus ratio that ends
+#       the test instead of 0.5, so that a run goes on to its collapse)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-reports/fatigue_forms}
@@ -76,12 +79,15 @@ for name in "${names[@]}"; do
         if [ "$si" = transition ] && [ -n "${TRANSITION_DAMAGE:-}" ]; then
             extra="\ntransition_damage = $TRANSITION_DAMAGE"
         fi
+        omega=${OMEGA:-0.84}
+        failure=""
+        [ -n "${FAILURE_RATIO:-}" ] && failure="\nfailure_modulus_ratio = $FAILURE_RATIO"
         sed -e "s|\"../gradings/|\"$grading|" \
             -e "s|^seed = 1|seed = $s|" \
-            -e "s|^stress_ratio = 0.77|stress_ratio = $sr$pult|" \
+            -e "s|^stress_ratio = 0.77|stress_ratio = $sr$pult$failure|" \
             -e "s|^paris_c = 1.8e-11|paris_c = $paris_c|" \
             -e "s|^paris_m = 1.2|paris_m = $paris_m|" \
-            -e "s|^omega = 0.84|omega = 0.84\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"$extra|" \
+            -e "s|^omega = 0.84|omega = $omega\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"$extra|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
             "$scene_src" >"$scene"
         tasks+=("$scene $dir")

@@ -10,6 +10,8 @@
 #       (default reports/identifiability/beams, data/scenes/small_monotonic.toml)
 #   CEMDEM=target/debug/cemdem BEAMS="3 6" bash benches/identifiability_beams.sh /tmp/ib
 #   SPECIMENS=12 BEAMS=12 bash benches/identifiability_beams.sh   (12 packings per point)
+#   BEAMS=3 bash benches/identifiability_beams.sh reports/identifiability/beams \
+#       data/scenes/four_point_monotonic.toml                     (the full-size beam)
 #
 # Each campaign writes its calibration folder; the table (relative sd and error of each
 # parameter against the number of beams) goes to <out-dir>/table.md.
@@ -31,9 +33,13 @@ mkdir -p "$out"
 for scene in "${scenes[@]}"; do
     name=$(basename "$scene" .toml)
     data="$out/$name/data"
-    if [ ! -f "$data/beam_412.csv" ]; then
-        "$bin" twin "$scene" --seeds 401,402,403,404,405,406,407,408,409,410,411,412 \
-            --out "$data" --set "$truth" --noise 0.02 >"$out/$name.twin.log" 2>&1
+    # Only the beams the rows need (each beam's data depend on its own seed alone).
+    most=0
+    for n in $beams; do [ "$n" -gt "$most" ] && most=$n; done
+    missing=$(for s in $(seq 401 $((400 + most))); do [ -f "$data/beam_$s.csv" ] || printf '%s,' "$s"; done)
+    if [ -n "$missing" ]; then
+        "$bin" twin "$scene" --seeds "${missing%,}" \
+            --out "$data" --set "$truth" --noise 0.02 >>"$out/$name.twin.log" 2>&1
     fi
     for n in $beams; do
         dir="$out/$name/beams_$n$suffix"
