@@ -544,17 +544,41 @@ fn twin_noise_is_stated_seeded_and_of_the_size_asked() {
     );
 }
 
-/// The twin test at real-material scale: eight beams at E0 = 20 GPa, σt0 = C0 = 900 kPa (a
-/// 10 GPa, 1.2 MPa beam), bounds a decade wide around them. Stage 1 runs every DEM test at
-/// the scene's 1.55 GPa and fits the stress scale (every run record carries it), recovers
-/// each parameter it calls identifiable within 10 %, and brackets every truth by its 95 %
-/// range.
+/// The twin test at real-material scale, without bounds: eight beams at E0 = 20 GPa,
+/// σt0 = C0 = 900 kPa (a 10 GPa, 1.2 MPa beam), a campaign that gives neither E0 nor the
+/// strengths a bound. The bounds come from the data and one reference run; stage 1 runs
+/// every DEM test at the scene's 1.55 GPa and fits the stress scale (every run record
+/// carries it), recovers each parameter it calls identifiable within 10 %, and brackets
+/// every truth by its 95 % range. The twin beams are made at the reference runs'
+/// dimensionless loading rate (roller speed × √λ, ramp ÷ √λ, λ = 20/1.55), as twin data at
+/// the scale of the scene are made at the campaign's own settings: at the scene's roller
+/// speed a 20 GPa beam is a 3.6× slower test relative to its waves, and the difference is
+/// the screening preset's loading-rate error, not the calibration's.
 #[test]
-fn real_scale_twin_is_recovered_through_the_stress_scale() {
+fn real_scale_twin_without_bounds_is_recovered_through_the_stress_scale() {
     let d = dir("real");
+    let lambda: f64 = 20.0 / 1.55;
+    let root = std::fs::canonicalize(".").unwrap();
+    let text = std::fs::read_to_string(SCENE).unwrap();
+    assert!(text.contains("roller_speed_mm_s = 2.0\n") && text.contains("ramp_ms = 0.5\n"));
+    let rated = text
+        .replace(
+            "\"../gradings/",
+            &format!("\"{}/data/gradings/", root.display()),
+        )
+        .replace(
+            "roller_speed_mm_s = 2.0\n",
+            &format!("roller_speed_mm_s = {}\n", 2.0 * lambda.sqrt()),
+        )
+        .replace(
+            "ramp_ms = 0.5\n",
+            &format!("ramp_ms = {}\n", 0.5 / lambda.sqrt()),
+        );
+    let twin_scene = d.join("scene_20gpa.toml");
+    std::fs::write(&twin_scene, rated).unwrap();
     let o = cemdem(&[
         "twin",
-        SCENE,
+        twin_scene.to_str().unwrap(),
         "--seeds",
         "101,102,103,104,105,106,107,108",
         "--out",
@@ -587,17 +611,11 @@ confirm_specimens = 4
 
 [[monotonic.parameters]]
 name = "contact_modulus_gpa"
-lower = 5.0
-upper = 50.0
-scale = "log"
 truth = 20.0
 
 [[monotonic.parameters]]
 name = "tensile_strength_kpa"
 also = ["cohesion_kpa"]
-lower = 300.0
-upper = 3000.0
-scale = "log"
 truth = 900.0
 "#,
             scene.display(),
@@ -635,6 +653,7 @@ truth = 900.0
         }
     }
     assert!(identifiable >= 1, "{s}");
+    assert!(s["derived_bounds"].is_object(), "bounds not derived: {s}");
     let records = std::fs::read_to_string(out.join("evaluations.jsonl")).unwrap();
     let scaled = records
         .lines()
