@@ -661,3 +661,95 @@ truth = 900.0
         .all(|l| l.contains("stress_scale"));
     assert!(scaled, "a stage-1 run without a fitted stress scale");
 }
+
+/// Curves not made by cemdem (the analytic brittle beams): a small search ends in a
+/// model-form error, and then, by default, `cemdem calibrate` runs the sensitivity study at
+/// the calibrated point into `sensitivity/`, `summary.json` and the report's index;
+/// `--sensitivity never` leaves it out.
+#[test]
+fn model_form_error_brings_the_sensitivity_table_into_the_summary() {
+    let d = dir("sensitivity");
+    let root = std::fs::canonicalize(".").unwrap();
+    let curves: Vec<String> = (1..=4)
+        .map(|k| {
+            format!(
+                "\"{}/data/lab/analytic_brittle/beam_{k}.csv\"",
+                root.display()
+            )
+        })
+        .collect();
+    let camp = d.join("campaign.toml");
+    std::fs::write(
+        &camp,
+        format!(
+            r#"name = "analytic_small"
+seed = 5
+fidelity = "screening"
+
+[monotonic]
+scene = "{}/{SCENE}"
+curves = [{}]
+specimens = 1
+initial_points = 6
+infill_points = 0
+confirm_specimens = 2
+
+[[monotonic.parameters]]
+name = "contact_modulus_gpa"
+
+[[monotonic.parameters]]
+name = "tensile_strength_kpa"
+also = ["cohesion_kpa"]
+"#,
+            root.display(),
+            curves.join(", ")
+        ),
+    )
+    .unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "calibrate",
+            camp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "2",
+            "--sensitivity-samples",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        let o = cemdem(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        summary(out)
+    };
+    let out = d.join("auto");
+    let s = run(&out, &[]);
+    let m = &s["monotonic"];
+    assert_eq!(m["model_form"]["verdict"], "model-form error", "{m}");
+    let rows = m["sensitivity"]["rows"]
+        .as_array()
+        .expect("sensitivity rows");
+    assert!(rows.len() >= 1 + 17, "{}", rows.len());
+    assert!(
+        rows[0]["setting"].is_null(),
+        "the calibrated point comes first"
+    );
+    assert!(
+        rows.iter()
+            .any(|r| r["setting"]["field"] == "bond_width_ratio")
+    );
+    assert!(out.join("sensitivity/sensitivity.md").exists());
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(index.contains("sensitivity/sensitivity.md"));
+    // Without it: the same calibration (from the run database), no study.
+    let never = d.join("never");
+    std::fs::create_dir_all(&never).unwrap();
+    std::fs::copy(
+        out.join("evaluations.jsonl"),
+        never.join("evaluations.jsonl"),
+    )
+    .unwrap();
+    let s = run(&never, &["--resume", "--sensitivity", "never"]);
+    assert!(s["monotonic"].get("sensitivity").is_none());
+    assert!(!never.join("sensitivity").exists());
+}

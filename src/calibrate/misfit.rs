@@ -197,6 +197,13 @@ pub struct ModelForm {
 /// The misfit over the expected one above which the verdict is a model-form error.
 pub const MODEL_FORM_FACTOR: f64 = 2.0;
 
+/// [`ModelForm::verdict`] when the fresh-packing misfit exceeds [`MODEL_FORM_FACTOR`] times
+/// the expected one.
+pub const MODEL_FORM_ERROR: &str = "model-form error";
+
+/// [`ModelForm::verdict`] otherwise.
+pub const WITHIN_SCATTER: &str = "within scatter";
+
 impl ModelForm {
     /// The verdict on a fit: the lab's mean curve and the model's (on the same grid), the
     /// misfit on fresh packings and the one expected from packing scatter. `None` without
@@ -213,9 +220,9 @@ impl ModelForm {
         let ratio = fresh / expected;
         Some(Self {
             verdict: if ratio > MODEL_FORM_FACTOR {
-                "model-form error".into()
+                MODEL_FORM_ERROR.into()
             } else {
-                "within scatter".into()
+                WITHIN_SCATTER.into()
             },
             misfit_ratio: ratio,
             peak_error: m.peak / d.peak - 1.0,

@@ -86,6 +86,11 @@ pub struct StageSummary {
     /// scatter, and where its curve differs from the lab's ([`misfit::ModelForm`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_form: Option<misfit::ModelForm>,
+    /// Stage 1: the sensitivity of the curve shape to every `[material]` field at the
+    /// calibrated point, when it was run (`cemdem calibrate --sensitivity`; the rows of
+    /// `study::sensitivity::Sensitivity`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensitivity: Option<serde_json::Value>,
     /// Parameter points evaluated with the DEM.
     pub points: usize,
     /// DEM runs of the stage (packings × stress ratios per point, plus P_ult runs).
@@ -315,6 +320,7 @@ pub(super) fn summarise(
         posterior_effective_samples: post.effective_samples,
         paris_pivot: pivot(&post, params, &s.evaluations, &at),
         model_form: None,
+        sensitivity: None,
         points: s.evaluations.len(),
         dem_runs: runs + confirm.dem_runs,
         dem_runs_to_target: to_target,

@@ -12,6 +12,7 @@ use super::backend::{ArrayRun, BackendArgs, absolute, check_complete, run_array}
 use crate::calibrate::campaign::Campaign;
 use crate::calibrate::database::Evaluation;
 use crate::calibrate::direct::{self, direct_nelder_mead};
+use crate::calibrate::misfit::MODEL_FORM_ERROR;
 use crate::calibrate::{
     CalibrateOptions, CampaignObserver, PointExecutor, PointJob, evaluate_job, run_campaign_with,
 };
@@ -63,6 +64,61 @@ pub struct CalibrateArgs {
     /// The batch file of an array task (what the batch script passes).
     #[arg(long, hide = true)]
     pub batch_file: Option<PathBuf>,
+    /// When to run the sensitivity study of the curve shape at the calibrated point
+    /// (`cemdem study sensitivity`, into `<out>/sensitivity/` and `summary.json`):
+    /// `auto` when stage 1's verdict is a model-form error.
+    #[arg(long, value_enum, default_value_t = SensitivityWhen::Auto)]
+    pub sensitivity: SensitivityWhen,
+    /// Packings per setting of that study.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub sensitivity_samples: u64,
+}
+
+/// When `cemdem calibrate` runs the sensitivity study at the calibrated point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SensitivityWhen {
+    /// When stage 1's verdict is a model-form error.
+    Auto,
+    /// After every calibration.
+    Always,
+    /// Never.
+    Never,
+}
+
+/// The sensitivity study of the curve shape at the calibrated point (`calibrated.toml`),
+/// written to `<out>/sensitivity/` and into `summary.json` (`monotonic.sensitivity`).
+fn sensitivity_at_optimum(
+    run: &mut crate::calibrate::CalibrationRun,
+    out: &std::path::Path,
+    samples: usize,
+    model_form_error: bool,
+) -> Result<(), Error> {
+    let scene = crate::scene::Scene::load(&out.join("calibrated.toml"))?;
+    eprintln!(
+        "{}sensitivity of the curve shape at the calibrated point ({samples} packings per setting): \
+         which [material] freedoms move the peak, the strain at peak, the pre-peak \
+         non-linearity and the post-peak slope",
+        if model_form_error {
+            "model-form error: "
+        } else {
+            ""
+        }
+    );
+    let study = crate::study::sensitivity::sensitivity(&scene, samples, &mut |r| {
+        if let Some(s) = &r.setting {
+            eprintln!(
+                "  {} {}: peak {:+.1} %, strain at peak {:+.1} %, non-linearity {:+.3}, post-peak slope {:+.3}",
+                s.field,
+                s.change,
+                100.0 * r.peak_change,
+                100.0 * r.strain_at_peak_change,
+                r.nonlinearity_change,
+                r.post_peak_slope_change
+            );
+        }
+    })?;
+    crate::output::study::write_sensitivity(&study, "calibrated.toml", &out.join("sensitivity"))?;
+    crate::output::calibration::attach_sensitivity(run, out, &study)
 }
 
 /// What a `--dry-run` calibration stops with after writing its first batch script.
@@ -231,7 +287,7 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
                 ));
             }
         }
-        let run = match run_campaign_with(&campaign, &db, &opts, &bar, executor) {
+        let mut run = match run_campaign_with(&campaign, &db, &opts, &bar, executor) {
             Err(Error::Cluster(m)) if m.starts_with(DRY_RUN) => {
                 bar.finish();
                 println!("{}", &m["dry run: ".len()..]);
@@ -241,6 +297,25 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
         };
         bar.finish();
         let files = write_outputs(&run, &campaign, &out)?;
+        let model_form_error = run
+            .summary
+            .monotonic
+            .model_form
+            .as_ref()
+            .is_some_and(|m| m.verdict == MODEL_FORM_ERROR);
+        let wanted = match a.sensitivity {
+            SensitivityWhen::Auto => model_form_error,
+            SensitivityWhen::Always => true,
+            SensitivityWhen::Never => false,
+        };
+        if wanted {
+            sensitivity_at_optimum(
+                &mut run,
+                &out,
+                a.sensitivity_samples as usize,
+                model_form_error,
+            )?;
+        }
         crate::output::bundle::write_index(
             &out,
             &format!("cemdem calibrate — {}", campaign.file.name),

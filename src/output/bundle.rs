@@ -133,6 +133,13 @@ pub fn write_index(dir: &Path, title: &str) -> Result<(PathBuf, usize)> {
             t = esc(t)
         ));
     }
+    if dir.join("sensitivity").join("sensitivity.md").exists() {
+        html.push_str(
+            "<h2>Sensitivity at the calibrated point</h2><p><a href=\"sensitivity/sensitivity.md\">sensitivity/sensitivity.md</a> \
+             (also CSV and JSON beside it): how each <code>[material]</code> field moves the peak, the strain at peak, \
+             the pre-peak non-linearity and the post-peak slope.</p>\n",
+        );
+    }
     html.push_str("<ul>\n");
     for (k, f) in figs.iter().enumerate() {
         let rel = f.to_string_lossy().replace('\\', "/");

@@ -15,6 +15,7 @@ use crate::calibrate::{CalibrationRun, StageRun};
 use crate::error::{Error, Result};
 use crate::report::calibration_svg::Series;
 use crate::scene::Scene;
+use crate::study::sensitivity::Sensitivity;
 
 /// Writes a rendered figure whole or not at all.
 fn svg_atomic(path: &Path, svg: &str) -> Result<()> {
@@ -74,6 +75,21 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
     Ok(files)
 }
 
+/// Adds a sensitivity study at the calibrated point to the run's summary
+/// (`monotonic.sensitivity`) and rewrites `<out>/summary.json`.
+pub fn attach_sensitivity(run: &mut CalibrationRun, out: &Path, study: &Sensitivity) -> Result<()> {
+    run.summary.monotonic.sensitivity = Some(serde_json::to_value(study)?);
+    write_summary(run, out).map(|_| ())
+}
+
+/// `summary.json`.
+fn write_summary(run: &CalibrationRun, out: &Path) -> Result<PathBuf> {
+    let json = serde_json::to_string_pretty(&run.summary)?;
+    let p = out.join("summary.json");
+    write_file_atomic(&p, json.as_bytes())?;
+    Ok(p)
+}
+
 /// `calibrated.toml`, `calibrated_cyclic.toml` (stage 2) and `summary.json`.
 fn scene_files(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<PathBuf>> {
     let base = c.path.parent().unwrap_or(Path::new("."));
@@ -111,10 +127,7 @@ fn scene_files(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<Vec<Pat
         write_file_atomic(&p, text.as_bytes())?;
         files.push(p);
     }
-    let json = serde_json::to_string_pretty(&run.summary)?;
-    let p = out.join("summary.json");
-    write_file_atomic(&p, json.as_bytes())?;
-    files.push(p);
+    files.push(write_summary(run, out)?);
     Ok(files)
 }
 
