@@ -729,7 +729,11 @@ also = ["cohesion_kpa"]
     let rows = m["sensitivity"]["rows"]
         .as_array()
         .expect("sensitivity rows");
-    assert!(rows.len() >= 1 + 17, "{}", rows.len());
+    assert!(
+        rows.len() > 17,
+        "the calibrated point and a row per change: {}",
+        rows.len()
+    );
     assert!(
         rows[0]["setting"].is_null(),
         "the calibrated point comes first"
