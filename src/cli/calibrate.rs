@@ -104,19 +104,7 @@ fn sensitivity_at_optimum(
             ""
         }
     );
-    let study = crate::study::sensitivity::sensitivity(&scene, samples, &mut |r| {
-        if let Some(s) = &r.setting {
-            eprintln!(
-                "  {} {}: peak {:+.1} %, strain at peak {:+.1} %, non-linearity {:+.3}, post-peak slope {:+.3}",
-                s.field,
-                s.change,
-                100.0 * r.peak_change,
-                100.0 * r.strain_at_peak_change,
-                r.nonlinearity_change,
-                r.post_peak_slope_change
-            );
-        }
-    })?;
+    let study = super::study::sensitivity_told(&scene, samples)?;
     crate::output::study::write_sensitivity(&study, "calibrated.toml", &out.join("sensitivity"))?;
     crate::output::calibration::attach_sensitivity(run, out, &study)
 }

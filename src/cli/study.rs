@@ -153,27 +153,34 @@ fn sensitivity(a: &StudyArgs) -> Result<(), Error> {
         }
         .into());
     }
-    let study = super::with_threads(a.threads, || {
-        crate::study::sensitivity::sensitivity(&scene, a.samples, &mut |r| match &r.setting {
-            None => eprintln!(
-                "scene: peak {:.4} MPa, strain at peak {:.3e}, pre-peak non-linearity {:.3}, post-peak slope {:.3}",
-                r.shape.peak * 1e-6,
-                r.shape.strain_at_peak,
-                r.shape.pre_peak_nonlinearity,
-                r.shape.post_peak_slope
-            ),
-            Some(s) => eprintln!(
-                "  {} {}: peak {:+.1} %, strain at peak {:+.1} %, non-linearity {:+.3}, post-peak slope {:+.3}",
-                s.field,
-                s.change,
-                100.0 * r.peak_change,
-                100.0 * r.strain_at_peak_change,
-                r.nonlinearity_change,
-                r.post_peak_slope_change
-            ),
-        })
-    })??;
+    let study = super::with_threads(a.threads, || sensitivity_told(&scene, a.samples))??;
     crate::output::study::write_sensitivity(&study, &a.scene.display().to_string(), &a.out)
+}
+
+/// Runs the sensitivity study of `scene`, telling each finished row on stderr (also used by
+/// `cemdem calibrate` at the calibrated point).
+pub(super) fn sensitivity_told(
+    scene: &Scene,
+    samples: usize,
+) -> Result<crate::study::sensitivity::Sensitivity, Error> {
+    crate::study::sensitivity::sensitivity(scene, samples, &mut |r| match &r.setting {
+        None => eprintln!(
+            "scene: peak {:.4} MPa, strain at peak {:.3e}, pre-peak non-linearity {:.3}, post-peak slope {:.3}",
+            r.shape.peak * 1e-6,
+            r.shape.strain_at_peak,
+            r.shape.pre_peak_nonlinearity,
+            r.shape.post_peak_slope
+        ),
+        Some(s) => eprintln!(
+            "  {} {}: peak {:+.1} %, strain at peak {:+.1} %, non-linearity {:+.3}, post-peak slope {:+.3}",
+            s.field,
+            s.change,
+            100.0 * r.peak_change,
+            100.0 * r.strain_at_peak_change,
+            r.nonlinearity_change,
+            r.post_peak_slope_change
+        ),
+    })
 }
 
 /// Checks one setting of a knob: a finite number in the knob's range, and a scene the scene
