@@ -425,3 +425,72 @@ fn a_cyclic_test_scales_with_the_material_and_the_paris_coefficient() {
         last.modulus
     );
 }
+
+/// Where the static solver cannot even seat the beam, the quasi-static test is explicit from
+/// the start: the same cycles, to the last bit, as the explicit driver's.
+#[test]
+fn a_static_solver_that_never_converges_hands_the_whole_test_to_the_explicit_driver() {
+    use cemdem::lab::{cyclic_static_settings, run_cyclic_scene_with};
+    let make = |solver: SolverChoice| {
+        scene(|s| {
+            s.file.numerics.solver = solver;
+            let t = test_mut(s);
+            t.stress_ratio = 0.3;
+            t.max_cycles = 2000.0;
+        })
+    };
+    let ex = run(&make(SolverChoice::Explicit));
+    let s = make(SolverChoice::QuasiStatic);
+    let never = cemdem::solver::StaticSettings {
+        max_iterations: 0,
+        max_cutbacks: 0,
+        relaxation_steps: 0,
+        ..cyclic_static_settings(&s.file.numerics)
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let qs = pool
+        .install(|| run_cyclic_scene_with(&s, never, &mut |_| {}))
+        .expect("a verdict");
+    let h = qs.result.handover.expect("a handover");
+    assert_eq!(h.cycle, 0.0);
+    assert!(qs.summary.quasi_static.as_ref().unwrap().handover.is_some());
+    let bits = |r: &CyclicRun| {
+        r.result
+            .cycles
+            .iter()
+            .map(|c| (c.cycle.to_bits(), c.modulus.to_bits(), c.jump.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert!(ex.result.cycles.len() > 3);
+    assert_eq!(bits(&ex), bits(&qs));
+    assert_eq!(ex.result.end, qs.result.end);
+}
+
+/// A quick beam run on towards its collapse (modulus criterion 0.05) in which a load step of
+/// cycle 1932 has no static equilibrium the solver or its explicit hold can reach, with the
+/// deflection 3.2× the first cycle's: the cycles from there on are explicit, and the test
+/// ends with a verdict (measured: collapse at 1959 after a drop of the modulus ratio from
+/// 0.53 to 0.31 through the snap).
+#[test]
+fn a_load_step_without_static_equilibrium_hands_the_rest_of_the_test_to_explicit_cycles() {
+    let s = Scene::load(Path::new("tests/data/quick_handover.toml")).expect("scene loads");
+    let r = run(&s);
+    let h = r.result.handover.expect("a handover");
+    println!(
+        "{h:?}; {:?} at {}",
+        r.result.end, r.result.cycles_to_failure
+    );
+    assert!(h.cycle > 3.0 && h.deflection_ratio < 5.0, "{h:?}");
+    assert_ne!(r.result.end, CyclicEnd::Runout);
+    let (before, after): (Vec<&cemdem::lab::CycleRecord>, Vec<_>) =
+        r.result.cycles.iter().partition(|c| c.cycle < h.cycle);
+    assert!(!before.is_empty() && after.len() >= 2, "{}", after.len());
+    assert!(r.result.cycles_to_failure >= h.cycle);
+    // The modulus goes on falling through the explicit cycles to the failure.
+    let first = after[0].modulus;
+    let last = after[after.len() - 1].modulus;
+    assert!(last < first, "{first} → {last}");
+}

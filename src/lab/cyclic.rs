@@ -138,13 +138,37 @@ pub struct CyclicResult {
     pub steps: u64,
     /// Work counters of the static solver, for a quasi-static test.
     pub static_stats: Option<StaticStats>,
-    /// Why the static solver found no equilibrium, if a collapse was detected that way.
+    /// Why the static solver found no equilibrium, if it found none at some load step (a
+    /// collapse detected that way, or the handover below).
     pub no_equilibrium: Option<NoEquilibrium>,
+    /// Where a quasi-static test handed its remaining cycles to explicit dynamics (none:
+    /// static to the end, or an explicit test).
+    pub handover: Option<CyclicHandover>,
     /// Load steps of a quasi-static test that the static solver could not solve alone and
     /// an explicit hold settled, and the explicit steps those holds took.
     pub explicit_holds: u64,
     /// See `explicit_holds`.
     pub explicit_hold_steps: u64,
+}
+
+/// Where a quasi-static cyclic test went on by explicit dynamics: a load step at which the
+/// static solver, and the explicit hold after it, found no equilibrium while the deflection
+/// had not run away. Such a state is not a collapse (the held dynamics settle, slowly, at
+/// that load) but a snap or a softening mode the static solver cannot converge through; the
+/// explicit driver solves that cycle again from its start and every cycle after it, and its
+/// own rules (modulus drop, collapse, runout) end the test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CyclicHandover {
+    /// Cycle count N of the cycle the static solver could not finish (0: the seating at
+    /// P_min, after which every cycle is explicit).
+    pub cycle: f64,
+    /// The load step it found no equilibrium at (N).
+    pub load: f64,
+    /// The largest mid-span deflection reached by then, over the first cycle's peak
+    /// deflection (not a number for a handover at seating, cycle 0).
+    pub deflection_ratio: f64,
+    /// What the static solver reported after the hold.
+    pub reason: NoEquilibrium,
 }
 
 /// Loop-carried state of the load servo: roller travel, the work put in (for the energy
@@ -211,8 +235,9 @@ fn explicit_cycle(
 }
 
 /// Solves one load cycle P_min → P_max → P_min as static equilibria at `increments` load
-/// steps each way. A load step without equilibrium ends the cycle at the last solved state;
-/// its peak then falls short of P_max, which the caller reads as a collapse.
+/// steps each way. A load step without equilibrium, even after the explicit hold, ends the
+/// cycle at the held state and returns the load step; the caller reads a runaway deflection
+/// there as a collapse and otherwise hands the test over to explicit cycles.
 fn static_cycle(
     s: &mut Solver<DamagePlasticFatigue>,
     qs: &mut QuasiStatic<DamagePlasticFatigue>,
@@ -221,7 +246,7 @@ fn static_cycle(
     increments: u32,
     hold: &mut Hold,
     d_first: f64,
-) -> (CycleMeasure, Option<NoEquilibrium>) {
+) -> (CycleMeasure, Option<(NoEquilibrium, f64)>) {
     let n = increments.max(1);
     let mut m = CycleMeasure {
         p_peak: load(s),
@@ -252,7 +277,7 @@ fn static_cycle(
             // The deflection the dynamics reached while holding: a beam loaded beyond its
             // strength runs away there, which the caller reads as a collapse.
             m.d_max = m.d_max.max(hold.held_deflection);
-            return (m, Some(e));
+            return (m, Some((e, target)));
         }
         let (p, d) = (load(s), gauges.deflection(&s.particles));
         if p > m.p_peak {
@@ -407,22 +432,34 @@ pub fn run_cyclic(
         x_min_seen: 0.0,
         p_min_seen: 0.0,
     };
-    let (mut qs, steps_per_cycle) = match prog.driver {
+    let cycle_steps = || -> Result<u64> {
+        Ok(step_budget(prog.period, dt, "load cycle")?
+            .round()
+            .max(20.0) as u64)
+    };
+    let mut handover = None;
+    let (mut qs, mut steps_per_cycle) = match prog.driver {
         CycleDriver::QuasiStatic { settings, .. } => {
             let mut qs = QuasiStatic::new(s, &LOADING_ROLLERS, settings);
-            // Seating: the static state at P_min.
-            qs.solve(s, Control::Load(prog.p_min)).map_err(|e| {
-                Error::sim(
-                    SimFailure::NoStaticEquilibrium,
-                    format!("no static equilibrium at the trough load P_min ({e:?})"),
-                )
-            })?;
-            (Some(qs), 0)
+            // Seating: the static state at P_min. Where the static solver finds none, the
+            // test is explicit from the start (seated from the state the solver left).
+            match qs.solve(s, Control::Load(prog.p_min)) {
+                Ok(_) => (Some(qs), 0),
+                Err(reason) => {
+                    handover = Some(CyclicHandover {
+                        cycle: 0.0,
+                        load: prog.p_min,
+                        deflection_ratio: f64::NAN,
+                        reason,
+                    });
+                    let steps = cycle_steps()?;
+                    ramp_explicit(s, prog, load(s), steps, prog.period, &mut sv)?;
+                    (Some(qs), steps)
+                }
+            }
         }
         CycleDriver::Explicit => {
-            let steps = step_budget(prog.period, dt, "load cycle")?
-                .round()
-                .max(20.0) as u64;
+            let steps = cycle_steps()?;
             seat_explicit(s, prog, steps, &mut sv)?;
             (None, steps)
         }
@@ -444,11 +481,11 @@ pub fn run_cyclic(
     let mut d_first = f64::NAN;
     let mut modulus_drop = None;
     let mut collapse = None;
-    let mut no_equilibrium = None;
+    let mut no_equilibrium = handover.map(|h: CyclicHandover| h.reason);
     let end;
     loop {
         let (m, failed) = match (&mut qs, prog.driver) {
-            (Some(qs), CycleDriver::QuasiStatic { increments, .. }) => {
+            (Some(qs), CycleDriver::QuasiStatic { increments, .. }) if handover.is_none() => {
                 static_cycle(s, qs, gauges, prog, increments, &mut hold, d_first)
             }
             _ => (
@@ -456,12 +493,38 @@ pub fn run_cyclic(
                 None,
             ),
         };
-        no_equilibrium = no_equilibrium.or(failed);
+        no_equilibrium = no_equilibrium.or(failed.map(|f| f.0));
         let (p_peak, d_peak, d_max) = (m.p_peak, m.d_peak, m.d_max);
         explicit += 1;
         let modulus = dims.flexural_modulus(p_peak, d_peak);
         if explicit == 1 {
             d_first = d_peak;
+        }
+        // A lost static equilibrium is a collapse once the deflection has run away (the
+        // explicit hold watches for that), and a failure if the states solved so far show
+        // the modulus drop. Otherwise the static solver could not tell a collapse from a
+        // snap it did not resolve: explicit dynamics solve this cycle again from the held
+        // state, and every cycle after it.
+        if let Some((reason, load_step)) = failed {
+            let runaway = d_max > prog.collapse_deflection_factor * d_first;
+            let warm = explicit >= prog.warmup_cycles.max(1);
+            let e_ref = if e_init.is_nan() { modulus } else { e_init };
+            let dropped = warm && modulus <= prog.failure_modulus_ratio * e_ref;
+            if !runaway && !dropped {
+                handover = Some(CyclicHandover {
+                    cycle: n + 1.0,
+                    load: load_step,
+                    deflection_ratio: d_max / d_first,
+                    reason,
+                });
+                steps_per_cycle = cycle_steps()?;
+                hand_over(s, prog, gauges, steps_per_cycle, &mut sv)?;
+                explicit -= 1;
+                if explicit == 0 {
+                    d_first = f64::NAN;
+                }
+                continue;
+            }
         }
         if explicit == prog.warmup_cycles.max(1) {
             e_init = modulus;
@@ -494,25 +557,6 @@ pub fn run_cyclic(
         // Collapse from the first cycle on: deflection runaway relative to the first cycle, or
         // the servo (or the static solver) no longer reaching 90 % of the peak load.
         let runaway = d_max > prog.collapse_deflection_factor * d_first;
-        // A lost static equilibrium counts as a collapse only once the deflection has run
-        // away (the explicit hold watches for that): before that, the static solver cannot
-        // tell a collapse from a local snap it did not resolve, and gives no verdict.
-        if let Some(e) = failed
-            && !runaway
-            && modulus_drop.is_none()
-        {
-            return Err(Error::sim(
-                SimFailure::NoStaticEquilibrium,
-                format!(
-                    "the quasi-static solver found no equilibrium ({e:?}) in cycle {} below \
-                     P_max = {:.4} N, with the deflection {:.2}× the first cycle's (no \
-                     runaway): no verdict; run the scene with numerics.solver = \"explicit\"",
-                    cycles.last().map_or(n, |c: &CycleRecord| c.cycle),
-                    prog.p_max,
-                    d_max / d_first
-                ),
-            ));
-        }
         let unreachable = p_peak < 0.9 * prog.p_max;
         if collapse.is_none() && (runaway || unreachable || !modulus.is_finite()) {
             collapse = Some(n);
@@ -550,6 +594,7 @@ pub fn run_cyclic(
         steps: s.step_count,
         static_stats: qs.map(|q| q.stats),
         no_equilibrium,
+        handover,
         explicit_holds: hold.holds,
         explicit_hold_steps: hold.steps,
     })
@@ -562,11 +607,42 @@ fn seat_explicit(
     steps_per_cycle: u64,
     sv: &mut ServoState,
 ) -> Result<()> {
+    ramp_explicit(s, prog, 0.0, steps_per_cycle, prog.period, sv)
+}
+
+/// The handover of a quasi-static test to explicit cycles: from the state the hold left
+/// (the beam under the servo at the load step the static solver could not solve), the servo
+/// unloads it to P_min over half a period, as the haversine would, and the servo's records
+/// start from there. The energy guard counts the work that loaded the beam to its peak
+/// deflection so far, ½ P_max δ_max, as put in.
+fn hand_over(
+    s: &mut Solver<DamagePlasticFatigue>,
+    prog: &CyclicProgram,
+    gauges: &Gauges,
+    steps_per_cycle: u64,
+    sv: &mut ServoState,
+) -> Result<()> {
+    sv.travel = 0.0;
+    sv.work = 0.5 * prog.p_max * gauges.deflection(&s.particles).abs();
+    let half = (steps_per_cycle / 2).max(10);
+    ramp_explicit(s, prog, load(s), half, 0.5 * prog.period, sv)
+}
+
+/// Ramps the servo's target linearly from `from` to P_min in `steps` steps lasting
+/// `duration`, then records the trough for the servo's stiffness measurement.
+fn ramp_explicit(
+    s: &mut Solver<DamagePlasticFatigue>,
+    prog: &CyclicProgram,
+    from: f64,
+    steps: u64,
+    duration: f64,
+    sv: &mut ServoState,
+) -> Result<()> {
     let (dt, tau) = (s.numerics.dt, prog.period / 20.0);
+    let rate = (prog.p_min - from) / duration;
     // Energy guard: cumulative positive work of the rollers, against the kinetic energy.
-    for k in 0..steps_per_cycle {
-        let target = prog.p_min * (k + 1) as f64 / steps_per_cycle as f64;
-        let rate = prog.p_min / prog.period;
+    for k in 0..steps {
+        let target = from + (prog.p_min - from) * (k + 1) as f64 / steps as f64;
         let dx = servo(s, target, rate, sv.stiffness, tau, dt);
         sv.travel += dx;
         sv.work += (load(s) * dx).max(0.0);

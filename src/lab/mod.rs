@@ -16,7 +16,8 @@ pub mod summary;
 
 pub use cracks::{Crack, CrackMode, cracks};
 pub use cyclic::{
-    CycleDriver, CycleRecord, CyclicEnd, CyclicProgram, CyclicResult, JumpLimit, run_cyclic,
+    CycleDriver, CycleRecord, CyclicEnd, CyclicHandover, CyclicProgram, CyclicResult, JumpLimit,
+    run_cyclic,
 };
 pub use four_point::{Gauges, Rig};
 pub use monotonic::{
@@ -25,13 +26,15 @@ pub use monotonic::{
 };
 pub use picture::BeamPicture;
 pub use pipeline::{
-    CyclicRun, MonotonicRun, run_cyclic_scene, run_grid, run_monotonic_scene, run_sn, ultimate_load,
+    CyclicRun, MonotonicRun, cyclic_static_settings, run_cyclic_scene, run_cyclic_scene_with,
+    run_grid, run_monotonic_scene, run_sn, ultimate_load,
 };
 pub use reduction::BeamDims;
 pub use snapshot::Snapshot;
 pub use stages::{CrackRecord, CrackState, FatigueBehaviour, StageFit};
 pub use summary::{
-    CyclicSummary, HandoverReport, MonotonicStaticReport, MonotonicSummary, StaticReport,
+    CyclicHandoverReport, CyclicSummary, HandoverReport, MonotonicStaticReport, MonotonicSummary,
+    StaticReport,
 };
 
 use crate::error::{Error, Result, SimFailure};

@@ -9,7 +9,7 @@ use super::{
     StaticReport, cracks, run_cyclic, run_monotonic,
 };
 use super::{BeamPicture, Crack, CrackRecord, CyclicResult, MonotonicResult, Snapshot};
-use super::{HandoverReport, MonotonicStaticReport};
+use super::{CyclicHandoverReport, HandoverReport, MonotonicStaticReport};
 use crate::error::{Error, Result};
 use crate::scene::lab_data::SnPoint;
 use crate::scene::{NumericsSection, Scene, SolverChoice, TestSection};
@@ -136,27 +136,33 @@ pub struct CyclicRun {
     pub parallel_tasks: ParallelTasks,
 }
 
-/// The cycle driver a scene's `[numerics]` chooses.
-fn cycle_driver(n: &NumericsSection) -> CycleDriver {
-    match n.solver {
-        SolverChoice::Explicit => CycleDriver::Explicit,
-        SolverChoice::QuasiStatic => CycleDriver::QuasiStatic {
-            increments: n.static_increments,
-            settings: StaticSettings {
-                tolerance: n.static_tolerance,
-                // Few relaxation steps (each a factorisation): where they do not settle a
-                // load step, the cyclic driver's explicit hold does, at a fraction of the cost.
-                relaxation_steps: 30,
-                ..StaticSettings::default()
-            },
-        },
+/// The static solver's settings of a cyclic scene's quasi-static cycles: the scene's
+/// tolerance, few relaxation steps (each a factorisation: where they do not settle a load
+/// step, the cyclic driver's explicit hold does, at a fraction of the cost), the rest the
+/// defaults.
+pub fn cyclic_static_settings(n: &NumericsSection) -> StaticSettings {
+    StaticSettings {
+        tolerance: n.static_tolerance,
+        relaxation_steps: 30,
+        ..StaticSettings::default()
     }
 }
 
 /// Runs a cyclic scene on the current rayon pool.
+pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<CyclicRun> {
+    let settings = cyclic_static_settings(&scene.file.numerics);
+    run_cyclic_scene_with(scene, settings, progress)
+}
+
+/// Runs a cyclic scene on the current rayon pool, its quasi-static cycles (if the scene
+/// chooses them) solved with `settings` instead of [`cyclic_static_settings`].
 ///
 /// Long because it builds the cyclic programme from the scene and fills the summary field by field.
-pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<CyclicRun> {
+pub fn run_cyclic_scene_with(
+    scene: &Scene,
+    settings: StaticSettings,
+    progress: &mut dyn FnMut(f64),
+) -> Result<CyclicRun> {
     let start = Instant::now();
     let TestSection::Cyclic(t) = &scene.file.test else {
         return Err(Error::internal("run_cyclic_scene needs a cyclic scene"));
@@ -209,7 +215,13 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
         failure_modulus_ratio: t.failure_modulus_ratio,
         collapse_deflection_factor: t.collapse_deflection_factor,
         stiffness_guess: guess,
-        driver: cycle_driver(&scene.file.numerics),
+        driver: match scene.file.numerics.solver {
+            SolverChoice::Explicit => CycleDriver::Explicit,
+            SolverChoice::QuasiStatic => CycleDriver::QuasiStatic {
+                increments: scene.file.numerics.static_increments,
+                settings,
+            },
+        },
     };
     let result = run_cyclic(&mut solver, &rig, &gauges, &prog, progress)?;
     let pic = scene
@@ -273,6 +285,12 @@ pub fn run_cyclic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<
                 tolerance: settings.tolerance,
                 stats,
                 no_equilibrium: result.no_equilibrium,
+                handover: result.handover.map(|h| CyclicHandoverReport {
+                    cycle: h.cycle,
+                    load_n: h.load,
+                    deflection_ratio: h.deflection_ratio,
+                    reason: h.reason,
+                }),
                 explicit_holds: result.explicit_holds,
                 explicit_hold_steps: result.explicit_hold_steps,
             }),

@@ -101,6 +101,21 @@ pub struct HandoverReport {
     pub reason: NoEquilibrium,
 }
 
+/// Where a quasi-static cyclic test handed its remaining cycles to explicit dynamics
+/// ([`super::cyclic::CyclicHandover`]).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CyclicHandoverReport {
+    /// Cycle count N of the cycle the static solver could not finish.
+    pub cycle: f64,
+    /// The load step it found no equilibrium at (N).
+    pub load_n: f64,
+    /// The largest mid-span deflection by then, over the first cycle's peak deflection
+    /// (`null` for a handover at seating, cycle 0).
+    pub deflection_ratio: f64,
+    /// What the static solver reported after the hold.
+    pub reason: NoEquilibrium,
+}
+
 /// `summary.json` of a cyclic run (units in the names).
 #[derive(Debug, Clone, Serialize)]
 pub struct CyclicSummary {
@@ -177,8 +192,10 @@ pub struct StaticReport {
     pub tolerance: f64,
     /// Work counters (increments, iterations, factorisations, ...).
     pub stats: StaticStats,
-    /// Why no equilibrium was found, if the test ended that way.
+    /// Why no equilibrium was found at some load step, if that happened.
     pub no_equilibrium: Option<NoEquilibrium>,
+    /// Where the test went on by explicit cycles: `null` when it stayed static.
+    pub handover: Option<CyclicHandoverReport>,
     /// Load steps the static solver could not solve alone, settled by an explicit hold.
     pub explicit_holds: u64,
     /// Explicit time steps of those holds.
