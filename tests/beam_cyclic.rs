@@ -493,4 +493,6 @@ fn a_load_step_without_static_equilibrium_hands_the_rest_of_the_test_to_explicit
     let first = after[0].modulus;
     let last = after[after.len() - 1].modulus;
     assert!(last < first, "{first} → {last}");
+    let svg = cemdem::report::degradation_svg(&r.result, None, "handover").expect("figure");
+    assert!(svg.contains("explicit cycles from here"));
 }

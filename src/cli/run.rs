@@ -85,6 +85,13 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
             s.threads,
             a.out.display()
         );
+        if let Some(h) = s.quasi_static.as_ref().and_then(|q| q.handover) {
+            println!(
+                "  explicit cycles from cycle {:.0}: the static solver found no equilibrium at \
+                 {:.2} N ({:?}; deflection {:.2}× the first cycle's)",
+                h.cycle, h.load_n, h.reason, h.deflection_ratio
+            );
+        }
         return Ok(());
     }
     let run = super::with_threads(threads, || {

@@ -1,5 +1,6 @@
 //! Modulus degradation of a cyclic test: modulus ratio against cycles, linear and log axes,
-//! with the ends of the fitted stages marked.
+//! with the ends of the fitted stages marked, and the cycle from which a quasi-static test
+//! went on by explicit cycles.
 
 use plotters::prelude::*;
 
@@ -8,7 +9,8 @@ use crate::error::Result;
 use crate::lab::{CyclicResult, StageFit};
 
 /// Writes the two-panel degradation figure; the ends of stages 1 and 2 of `stages`, if
-/// given, are drawn as dashed vertical lines.
+/// given, are drawn as dashed vertical lines, and a handover to explicit cycles
+/// ([`crate::lab::CyclicHandover`]) as a dotted orange one.
 pub fn degradation_svg(r: &CyclicResult, stages: Option<&StageFit>, title: &str) -> Result<String> {
     let mut svg = String::new();
     {
@@ -61,6 +63,25 @@ pub fn degradation_svg(r: &CyclicResult, stages: Option<&StageFit>, title: &str)
                             format!("end of stage {}", k + 1),
                             (n, 0.06 * ymax),
                             ("sans-serif", 12).into_font().color(&grey),
+                        )))
+                        .map_err(plot_err)?;
+                }
+                if let Some(h) = r.handover {
+                    let n = h.cycle.max(1.0);
+                    let orange = RGBColor(220, 120, 0);
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            vec![(n, 0.0), (n, ymax)],
+                            2,
+                            3,
+                            orange.stroke_width(1),
+                        ))
+                        .map_err(plot_err)?;
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            "explicit cycles from here".to_string(),
+                            (n, 0.94 * ymax),
+                            ("sans-serif", 12).into_font().color(&orange),
                         )))
                         .map_err(plot_err)?;
                 }
