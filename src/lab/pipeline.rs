@@ -272,6 +272,9 @@ pub fn run_cyclic_scene_with(
             CycleDriver::QuasiStatic { .. } => "quasi_static",
         },
         fatigue_form: fatigue.form,
+        paris_c: fatigue.paris_c,
+        paris_m: fatigue.paris_m,
+        omega: fatigue.omega,
         behaviour,
         quasi_static: match (prog.driver, result.static_stats) {
             (

@@ -174,6 +174,13 @@ pub struct CyclicSummary {
     pub solver: &'static str,
     /// The model form of the fatigue law.
     pub fatigue_form: crate::solver::FatigueForm,
+    /// The Paris coefficient C of the run (ΔK in Pa·√m, rate per cycle; 0 with the
+    /// extension off).
+    pub paris_c: f64,
+    /// The Paris exponent m.
+    pub paris_m: f64,
+    /// The fatigue criterion ω.
+    pub omega: f64,
     /// The seed's fatigue behaviours measured on this test: failure, stages, cracks.
     pub behaviour: super::FatigueBehaviour,
     /// Settings and work of the quasi-static solver, when it solved the cycles.
