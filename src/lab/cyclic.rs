@@ -613,8 +613,8 @@ fn seat_explicit(
 /// The handover of a quasi-static test to explicit cycles: from the state the hold left
 /// (the beam under the servo at the load step the static solver could not solve), the servo
 /// unloads it to P_min over half a period, as the haversine would, and the servo's records
-/// start from there. The energy guard counts the work that loaded the beam to its peak
-/// deflection so far, ½ P_max δ_max, as put in.
+/// start from there. The energy guard counts ½ P_max δ, with δ the held mid-span
+/// deflection, as the work already put in (the beam's stored energy is of that order).
 fn hand_over(
     s: &mut Solver<DamagePlasticFatigue>,
     prog: &CyclicProgram,
