@@ -38,6 +38,7 @@ full=false
 [ "$scene_src" = data/scenes/four_point_cyclic.toml ] && full=true
 
 # name: stress_intensity displacement criterion [off: the plain damage–plasticity law]
+#       [tire: yield_cycles = "plastic_and_fatigue", a yielding cycle tires the bond too]
 declare -A VARIANTS=(
     [plain]="nominal flow fixed off"
     [flow]="nominal flow fixed"
@@ -50,6 +51,8 @@ declare -A VARIANTS=(
     [damage_only_crack_length]="crack_length damage_only fixed"
     [force_preserving_effective]="effective force_preserving fixed"
     [damage_only_transition]="transition damage_only fixed"
+    [damage_only_transition_tire]="transition damage_only fixed tire"
+    [damage_only_tire]="nominal damage_only fixed tire"
 )
 # P_ult (N) of packings 1–3 (reports/four_point_cyclic*/summary.json, ultimate_load_n).
 declare -A PULT=([1]=61.318116453959256 [2]=27.31766985683662 [3]=42.16675334494762)
@@ -62,9 +65,15 @@ grading=$(pwd)/data/gradings/
 tasks=()
 for name in "${names[@]}"; do
     [ -n "${VARIANTS[$name]:-}" ] || { echo "unknown variant $name" >&2; exit 2; }
-    read -r si disp crit off <<<"${VARIANTS[$name]}"
+    read -r si disp crit flags <<<"${VARIANTS[$name]}"
     enabled=true
-    [ "${off:-}" = off ] && enabled=false
+    yield_cycles=plastic
+    for flag in ${flags:-}; do
+        case $flag in
+            off) enabled=false ;;
+            tire) yield_cycles=plastic_and_fatigue ;;
+        esac
+    done
     for s in $seeds; do
         dir=$out/$name/seed$s
         [ -f "$dir/summary.json" ] && continue
@@ -87,7 +96,7 @@ for name in "${names[@]}"; do
             -e "s|^stress_ratio = 0.77|stress_ratio = $sr$pult$failure|" \
             -e "s|^paris_c = 1.8e-11|paris_c = $paris_c|" \
             -e "s|^paris_m = 1.2|paris_m = $paris_m|" \
-            -e "s|^omega = 0.84|omega = $omega\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"$extra|" \
+            -e "s|^omega = 0.84|omega = $omega\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"\nyield_cycles = \"$yield_cycles\"$extra|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
             "$scene_src" >"$scene"
         tasks+=("$scene $dir")

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::preset::Preset;
-use crate::solver::{FatigueCriterion, FatigueDisplacement, FatigueForm, StressIntensity};
+use crate::solver::{
+    FatigueCriterion, FatigueDisplacement, FatigueForm, StressIntensity, YieldCycles,
+};
 
 /// The specimen section.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -214,6 +216,10 @@ pub struct FatigueSection {
     /// Where the fatigue criterion lies: `fixed` (r ≥ ω) or `evolving` (r ≥ ω (1 − D_f)).
     #[serde(default)]
     pub criterion: FatigueCriterion,
+    /// What a cycle that reaches the yield surface does: `plastic` (the seed's shift factor:
+    /// plastic damage only) or `plastic_and_fatigue` (the Paris increment as well).
+    #[serde(default)]
+    pub yield_cycles: YieldCycles,
     /// Initial crack length as a fraction of the bond width, for `crack_length` (0–1).
     #[serde(default = "default_initial_crack")]
     pub initial_crack: f64,
@@ -237,6 +243,7 @@ impl FatigueSection {
             stress_intensity: self.stress_intensity,
             displacement: self.displacement,
             criterion: self.criterion,
+            yield_cycles: self.yield_cycles,
             initial_crack: self.initial_crack,
             transition_damage: self.transition_damage,
         }

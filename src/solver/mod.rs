@@ -38,7 +38,7 @@ pub fn model_revision_tag() -> String {
 pub use bonds::{Bond, BondStatus};
 pub use fatigue::{
     CycleRate, DamagePlasticFatigue, FatigueCriterion, FatigueDisplacement, FatigueForm,
-    FatigueParams, FatigueState, StressIntensity,
+    FatigueParams, FatigueState, StressIntensity, YieldCycles,
 };
 pub use law::{BondLaw, DamagePlastic};
 pub use material::CohesiveParams;

@@ -67,6 +67,21 @@ pub enum FatigueCriterion {
     Evolving,
 }
 
+/// What a cycle in which a bond reaches its yield surface does to it (the seed's shift factor
+/// f_i of eq. 12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum YieldCycles {
+    /// The seed's rule (f_i = 0): a cycle that reaches the yield surface adds its plastic
+    /// damage only, and a bond tires only in cycles that stay below it (ω ≤ r_max < 1).
+    #[default]
+    Plastic,
+    /// A cycle that reaches the yield surface adds its plastic damage and, at its stress
+    /// range, the Paris increment too: a bond above the fatigue criterion tires whether or
+    /// not it also yields. This form is a proposal of cemdem's, outside the seed's eq. 12.
+    PlasticAndFatigue,
+}
+
 /// The model form of the fatigue law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FatigueForm {
@@ -76,6 +91,9 @@ pub struct FatigueForm {
     pub displacement: FatigueDisplacement,
     /// Where the fatigue criterion lies.
     pub criterion: FatigueCriterion,
+    /// Whether a cycle that reaches the yield surface also tires the bond.
+    #[serde(default)]
+    pub yield_cycles: YieldCycles,
     /// Initial crack length as a fraction of the bond width, a₀/d, for
     /// [`StressIntensity::CrackLength`] (0 < a₀/d < 1).
     pub initial_crack: f64,
@@ -90,6 +108,7 @@ impl Default for FatigueForm {
             stress_intensity: StressIntensity::Nominal,
             displacement: FatigueDisplacement::Flow,
             criterion: FatigueCriterion::Fixed,
+            yield_cycles: YieldCycles::Plastic,
             initial_crack: 0.01,
             transition_damage: 0.5,
         }

@@ -13,7 +13,7 @@ use super::material::CohesiveParams;
 
 mod form;
 
-pub use form::{FatigueCriterion, FatigueDisplacement, FatigueForm, StressIntensity};
+pub use form::{FatigueCriterion, FatigueDisplacement, FatigueForm, StressIntensity, YieldCycles};
 
 /// Paris-law and fatigue-criterion parameters (contact_model.md §5.2–5.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -234,20 +234,27 @@ impl DamagePlasticFatigue {
     }
 
     /// Paris rate of a finished cycle for a bond of fatigue length `d` (m), or 0 if the cycle
-    /// was plastic (shift factor 0) or below the fatigue criterion:
-    /// `dD_f/dN = C (ΔK)^m / d`, with ΔK formed as [`FatigueForm::stress_intensity`] says
-    /// (nominally `ΔK = Δσ_eq sqrt(π d)`, `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`).
+    /// was below the fatigue criterion, or reached the yield surface under the seed's shift
+    /// factor ([`YieldCycles::Plastic`]): `dD_f/dN = C (ΔK)^m / d`, with ΔK formed as
+    /// [`FatigueForm::stress_intensity`] says (nominally `ΔK = Δσ_eq sqrt(π d)`,
+    /// `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`).
     pub fn cycle_rate(&self, st: &BondState, f: &FatigueState, d: f64) -> CycleRate {
-        if f.yielded {
+        let form = &self.fatigue.form;
+        let plastic = if f.yielded {
             let d_start = 1.0 - (-f.start[0]).exp();
-            return CycleRate {
+            CycleRate {
                 plastic_rate: (st.damage - d_start).max(0.0),
                 ..CycleRate::none()
-            };
+            }
+        } else {
+            CycleRate::none()
+        };
+        let at_yield = f.yielded || f.r_max >= 1.0;
+        if at_yield && form.yield_cycles == YieldCycles::Plastic {
+            return plastic;
         }
-        let form = &self.fatigue.form;
-        if f.r_max < form.threshold(self.fatigue.omega, f.fatigue_damage) || f.r_max >= 1.0 {
-            return CycleRate::none();
+        if f.r_max < form.threshold(self.fatigue.omega, f.fatigue_damage) {
+            return plastic;
         }
         let rho0 = self.nominal_rate(f, d);
         let rate = rho0
@@ -259,20 +266,22 @@ impl DamagePlasticFatigue {
         // At constant nominal stress the level rises as r_max (1 − D_f,0)/(1 − D_f). Without
         // a fatigue displacement a bond held at its displacement keeps its level, so only the
         // trend (load shed onto it) can take it to yield.
-        let own = if rate > 0.0 && form.displacement != FatigueDisplacement::DamageOnly {
+        // A bond already at its yield surface has none to reach.
+        let own = if rate > 0.0 && !at_yield && form.displacement != FatigueDisplacement::DamageOnly
+        {
             (1.0 - f.fatigue_damage) * (1.0 - f.r_max) / rate
         } else {
             f64::INFINITY
         };
         let trend = match level_slope(f) {
-            Some(slope) if slope > 0.0 => (1.0 - f.r_max) / slope,
+            Some(slope) if slope > 0.0 && !at_yield => (1.0 - f.r_max) / slope,
             _ => f64::INFINITY,
         };
         let to_omega = self.cycles_to_omega(f);
         CycleRate {
             rate,
             nominal_rate: rho0,
-            plastic_rate: 0.0,
+            plastic_rate: plastic.plastic_rate,
             cycles_to_yield: own,
             cycles_to_yield_trend: trend,
             cycles_to_omega: to_omega,
@@ -305,7 +314,8 @@ impl DamagePlasticFatigue {
     /// stiffness per area (Pa/m). A cycle that yielded got its plastic increment in the
     /// explicit cycle; over a jump that increment (κ and u^p) is repeated for the
     /// `cycles − 1` skipped cycles, as cycle-jump methods extrapolate every internal
-    /// variable. Returns true if D_f reached 1.
+    /// variable; with [`YieldCycles::PlasticAndFatigue`] it also gets the Paris damage of
+    /// `cycles` cycles, as a fatigue cycle does. Returns true if D_f reached 1.
     ///
     /// The flow form's displacement is capped at the bond's elastic opening at the cycle's
     /// peak: a fatigue increment may unload the bond to zero stress at that peak but never
@@ -347,7 +357,9 @@ impl DamagePlasticFatigue {
             st.plastic_normal += k * (st.plastic_normal - f.start[2]);
             st.plastic_shear += k * (st.plastic_shear - f.start[3]);
             st.damage = 1.0 - (-st.kappa).exp();
-        } else if c.rate > 0.0 && cycles > 0.0 {
+        }
+        // A plastic cycle has no Paris rate unless the form tires yielding bonds too.
+        if c.rate > 0.0 && cycles > 0.0 {
             let tiring = cycles.min(c.cycles_to_omega);
             exhausted = self.paris_increment(kn, st, f, c.nominal_rate, tiring);
         }

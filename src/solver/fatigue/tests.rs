@@ -494,3 +494,77 @@ fn a_force_preserving_increment_that_breaks_the_bond_moves_nothing() {
     assert_eq!((st.plastic_normal, st.plastic_shear), (0.0, 0.0));
     assert!(st.damage >= l.params.break_damage);
 }
+
+/// Displacement cycles to a fixed peak opening past the yield surface, damage only. After the
+/// first (plastic) cycle the bond sits on its yield surface at every peak. The seed's shift
+/// factor never tires it; `plastic_and_fatigue` does: its stress σt0 (1 − D) falls with the
+/// damage, so dD/dN = (1 − D₁) ρ_t (1 − D)^m with ρ_t the Paris rate at σt0 and D₁ the plastic
+/// damage of the first cycle, and it breaks at D_b after
+/// ((1 − D_b)^(1−m) − (1 − D₁)^(1−m)) / ((m − 1)(1 − D₁) ρ_t) cycles.
+#[test]
+fn a_bond_held_on_its_yield_surface_tires_only_when_yielding_cycles_tire() {
+    let run = |yield_cycles: YieldCycles, cycles: u64| {
+        let l = law_with(FatigueForm {
+            displacement: FatigueDisplacement::DamageOnly,
+            yield_cycles,
+            ..FatigueForm::default()
+        });
+        let u_max = 1.5 * l.params.tensile_strength / KN;
+        let (mut st, mut f) = (BondState::default(), FatigueState::default());
+        let mut first = None;
+        for n in 0..cycles {
+            let u0 = st.plastic_normal.min(u_max);
+            for k in 0..=20 {
+                let u = u0 + (u_max - u0) * (std::f64::consts::PI * k as f64 / 20.0).sin().powi(2);
+                l.update(KN, u, 0.0, &mut st, &mut f);
+            }
+            let c = l.cycle_rate(&st, &f, D);
+            assert!(
+                f.r_max > 1.0 - 1e-9,
+                "left the yield surface: r {}",
+                f.r_max
+            );
+            l.apply_cycles(KN, &mut st, &mut f, &c, 1.0);
+            first.get_or_insert(st.damage);
+            if st.damage >= l.params.break_damage {
+                return (l, n + 1, first.unwrap_or(0.0), st, f);
+            }
+        }
+        (l, cycles, first.unwrap_or(0.0), st, f)
+    };
+    // The first cycle yields; the same first-cycle damage with either rule.
+    // Under the seed's rule the bond stops tiring: a peak a rounding error below the surface
+    // may count as one fatigue cycle, no more.
+    let (l, n, d1_seed, st, f) = run(YieldCycles::Plastic, 20_000);
+    let rho_t = rho0(&l, l.params.tensile_strength);
+    assert_eq!(n, 20_000, "the seed's rule broke the bond");
+    assert!(d1_seed > 0.0);
+    assert!(f.fatigue_damage < 1.5 * rho_t, "D_f {}", f.fatigue_damage);
+    assert!(
+        st.damage < 1.05 * d1_seed,
+        "D {} after the first {d1_seed}",
+        st.damage
+    );
+    let (l, n, d1, st, _) = run(YieldCycles::PlasticAndFatigue, 1_000_000);
+    assert!(
+        st.damage >= l.params.break_damage,
+        "did not break: D = {}",
+        st.damage
+    );
+    let m = l.fatigue.paris_m;
+    // The first cycle's Paris increment came on top of its plastic damage, at the cycle's
+    // peak stress, which lies between σt0 (1 − D₁) (after the plastic step) and σt0.
+    let paris = d1 - d1_seed;
+    let top = (1.0 - d1_seed) * rho_t;
+    assert!(
+        paris <= top && paris >= top * (1.0 - d1_seed).powf(m),
+        "{paris} vs {top}"
+    );
+    let db = l.params.break_damage;
+    let expected = ((1.0 - db).powf(1.0 - m) - (1.0 - d1_seed).powf(1.0 - m))
+        / ((m - 1.0) * (1.0 - d1_seed) * rho_t);
+    assert!(
+        (n as f64 / expected - 1.0).abs() < 0.01,
+        "{n} vs {expected}"
+    );
+}
