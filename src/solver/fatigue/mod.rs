@@ -240,21 +240,19 @@ impl DamagePlasticFatigue {
     /// `Δσ_eq = σ_eq,max − ⟨σ_eq,min⟩`).
     pub fn cycle_rate(&self, st: &BondState, f: &FatigueState, d: f64) -> CycleRate {
         let form = &self.fatigue.form;
-        let plastic = if f.yielded {
-            let d_start = 1.0 - (-f.start[0]).exp();
-            CycleRate {
-                plastic_rate: (st.damage - d_start).max(0.0),
-                ..CycleRate::none()
-            }
+        let plastic_rate = if f.yielded {
+            (st.damage - (1.0 - (-f.start[0]).exp())).max(0.0)
         } else {
-            CycleRate::none()
+            0.0
         };
         let at_yield = f.yielded || f.r_max >= 1.0;
-        if at_yield && form.yield_cycles == YieldCycles::Plastic {
-            return plastic;
-        }
-        if f.r_max < form.threshold(self.fatigue.omega, f.fatigue_damage) {
-            return plastic;
+        if (at_yield && form.yield_cycles == YieldCycles::Plastic)
+            || f.r_max < form.threshold(self.fatigue.omega, f.fatigue_damage)
+        {
+            return CycleRate {
+                plastic_rate,
+                ..CycleRate::none()
+            };
         }
         let rho0 = self.nominal_rate(f, d);
         let rate = rho0
@@ -281,7 +279,7 @@ impl DamagePlasticFatigue {
         CycleRate {
             rate,
             nominal_rate: rho0,
-            plastic_rate: plastic.plastic_rate,
+            plastic_rate,
             cycles_to_yield: own,
             cycles_to_yield_trend: trend,
             cycles_to_omega: to_omega,

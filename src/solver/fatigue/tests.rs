@@ -352,6 +352,23 @@ fn a_jump_integrates_the_paris_law_of_every_stress_intensity_form() {
     }
 }
 
+/// One displacement cycle from the bond's zero-stress opening (at most `u_max`) to `u_max`
+/// and back; returns the cycle's peak normal stress (the extremes are left in `f`).
+fn displacement_cycle(
+    l: &DamagePlasticFatigue,
+    st: &mut BondState,
+    f: &mut FatigueState,
+    u_max: f64,
+) -> f64 {
+    let u0 = st.plastic_normal.min(u_max);
+    let mut peak = 0.0f64;
+    for k in 0..=20 {
+        let u = u0 + (u_max - u0) * (std::f64::consts::PI * k as f64 / 20.0).sin().powi(2);
+        peak = peak.max(l.update(KN, u, 0.0, st, f).sigma);
+    }
+    peak
+}
+
 /// Displacement cycles from the bond's zero-stress opening to a fixed peak opening
 /// u_max = r0 σt0 / kn, for `cycles` cycles or until it yields or breaks. Returns the cycles
 /// run, the law's state and each cycle's (peak stress, peak loading level).
@@ -364,12 +381,7 @@ fn displacement_cycles(
     let (mut st, mut f) = (BondState::default(), FatigueState::default());
     let mut peaks = Vec::new();
     for n in 0..cycles {
-        let u0 = st.plastic_normal.min(u_max);
-        let mut peak = 0.0f64;
-        for k in 0..=20 {
-            let u = u0 + (u_max - u0) * (std::f64::consts::PI * k as f64 / 20.0).sin().powi(2);
-            peak = peak.max(l.update(KN, u, 0.0, &mut st, &mut f).sigma);
-        }
+        let peak = displacement_cycle(l, &mut st, &mut f, u_max);
         peaks.push((peak, f.r_max));
         let c = l.cycle_rate(&st, &f, D);
         if f.yielded {
@@ -513,11 +525,7 @@ fn a_bond_held_on_its_yield_surface_tires_only_when_yielding_cycles_tire() {
         let (mut st, mut f) = (BondState::default(), FatigueState::default());
         let mut first = None;
         for n in 0..cycles {
-            let u0 = st.plastic_normal.min(u_max);
-            for k in 0..=20 {
-                let u = u0 + (u_max - u0) * (std::f64::consts::PI * k as f64 / 20.0).sin().powi(2);
-                l.update(KN, u, 0.0, &mut st, &mut f);
-            }
+            displacement_cycle(&l, &mut st, &mut f, u_max);
             let c = l.cycle_rate(&st, &f, D);
             assert!(
                 f.r_max > 1.0 - 1e-9,
@@ -532,8 +540,7 @@ fn a_bond_held_on_its_yield_surface_tires_only_when_yielding_cycles_tire() {
         }
         (l, cycles, first.unwrap_or(0.0), st, f)
     };
-    // The first cycle yields; the same first-cycle damage with either rule.
-    // Under the seed's rule the bond stops tiring: a peak a rounding error below the surface
+    // The first cycle yields under either rule. Under the seed's rule the bond stops tiring: a peak a rounding error below the surface
     // may count as one fatigue cycle, no more.
     let (l, n, d1_seed, st, f) = run(YieldCycles::Plastic, 20_000);
     let rho_t = rho0(&l, l.params.tensile_strength);
