@@ -24,6 +24,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::census::{BondCensus, census};
 use super::four_point::{Gauges, LOADING_ROLLERS, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
 use super::hold::hold_and_retry;
@@ -102,6 +103,10 @@ pub struct CycleRecord {
     /// it dates the cracks of [`crate::lab::stages`].
     #[serde(default)]
     pub step: u64,
+    /// The bonds that tired, yielded, left the criterion, cracked and broke in this cycle
+    /// (absent in older records: zeros).
+    #[serde(default)]
+    pub census: BondCensus,
 }
 
 /// How a cyclic test ended.
@@ -533,6 +538,7 @@ pub fn run_cyclic(
         // End-of-cycle pass: Paris rates, jump length, fatigue increments (one pass, parallel
         // over bonds, each bond independent: deterministic).
         let rates = cycle_rates(s);
+        let census = census(s, &rates);
         let caps = JumpCaps::of(&s.bonds, &rates, prog.jump_damage, prog.crossing_slack);
         let (jump, limit) = policy.next(&mut jumps, explicit, n, &caps);
         apply_jump(s, &rates, jump);
@@ -544,6 +550,7 @@ pub fn run_cyclic(
             jump,
             limit,
             step: s.step_count,
+            census,
         });
         n += jump;
         progress((n.max(1.0).ln() / prog.max_cycles.max(2.0).ln()).clamp(0.0, 1.0));

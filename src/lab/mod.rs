@@ -1,5 +1,6 @@
 //! Virtual laboratory tests: the four-point-bending rig, data reduction and the test drivers.
 
+pub mod census;
 pub mod cracks;
 pub mod cyclic;
 pub mod four_point;
@@ -14,6 +15,7 @@ pub mod snapshot;
 pub mod stages;
 pub mod summary;
 
+pub use census::BondCensus;
 pub use cracks::{Crack, CrackMode, cracks};
 pub use cyclic::{
     CycleDriver, CycleRecord, CyclicEnd, CyclicHandover, CyclicProgram, CyclicResult, JumpLimit,

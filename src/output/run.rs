@@ -73,19 +73,27 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
     let dir = OutputDir::create(out)?;
     write_json(&dir.file("summary.json"), &run.summary)?;
     let e0 = run.result.initial_modulus;
-    // The schema's four columns, then the jump after each explicit cycle and what set it.
+    // The schema's four columns, then the jump after each explicit cycle and what set it,
+    // then the cycle's bond census.
     let mut csv = String::from(
-        "cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm,jump,jump_limit\n",
+        "cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm,jump,jump_limit,\
+         tiring_bonds,yielding_bonds,left_criterion_bonds,cracked_bonds,broken_bonds\n",
     );
     for c in &run.result.cycles {
+        let b = &c.census;
         csv.push_str(&format!(
-            "{},{:.6e},{:.6e},{:.6e},{},{}\n",
+            "{},{:.6e},{:.6e},{:.6e},{},{},{},{},{},{},{}\n",
             c.cycle,
             c.modulus * 1e-6,
             c.modulus / e0,
             c.max_deflection * 1e3,
             c.jump,
-            c.limit.name()
+            c.limit.name(),
+            b.tiring,
+            b.yielding,
+            b.left_criterion,
+            b.cracked,
+            b.broken
         ));
     }
     write_file(&dir.file("degradation.csv"), csv.as_bytes())?;
