@@ -94,6 +94,15 @@ pub struct CycleRecord {
     pub max_deflection: f64,
     /// Peak load reached (N).
     pub peak_load: f64,
+    /// Flexural modulus (Pa) of the unloading branch: eq. 16 with the load range and the
+    /// recoverable deflection from the peak to the end of the cycle, so permanent deflection
+    /// does not lower it (none if the cycle did not unload, and in older records).
+    #[serde(default)]
+    pub range_modulus: Option<f64>,
+    /// Mid-span deflection at the end of the cycle, the trough load (m); its growth over the
+    /// cycles is the permanent deflection (absent in older records: 0).
+    #[serde(default)]
+    pub trough_deflection: f64,
     /// Jump applied after this cycle (cycles).
     pub jump: f64,
     /// What set that jump (absent in records written before it was kept: `none`).
@@ -192,6 +201,9 @@ struct ServoState {
 struct CycleMeasure {
     p_peak: f64,
     d_peak: f64,
+    /// Load and deflection at the end of the cycle (the trough after the peak).
+    p_end: f64,
+    d_end: f64,
     d_max: f64,
 }
 
@@ -235,6 +247,8 @@ fn explicit_cycle(
     Ok(CycleMeasure {
         p_peak,
         d_peak,
+        p_end,
+        d_end: gauges.deflection(&s.particles),
         d_max: d_max.max(d_peak),
     })
 }
@@ -256,6 +270,8 @@ fn static_cycle(
     let mut m = CycleMeasure {
         p_peak: load(s),
         d_peak: gauges.deflection(&s.particles),
+        p_end: load(s),
+        d_end: gauges.deflection(&s.particles),
         d_max: gauges.deflection(&s.particles),
     };
     let path = (1..=n)
@@ -289,6 +305,7 @@ fn static_cycle(
             (m.p_peak, m.d_peak) = (p, d);
         }
         m.d_max = m.d_max.max(d);
+        (m.p_end, m.d_end) = (p, d);
     }
     (m, None)
 }
@@ -500,6 +517,10 @@ pub fn run_cyclic(
         };
         no_equilibrium = no_equilibrium.or(failed.map(|f| f.0));
         let (p_peak, d_peak, d_max) = (m.p_peak, m.d_peak, m.d_max);
+        // The unloading secant over the cycle's recoverable deflection, beside eq. 16's
+        // total-deflection modulus (contact_model.md §5.8); none if the cycle did not unload.
+        let range_modulus = (p_peak > m.p_end && d_peak > m.d_end)
+            .then(|| dims.flexural_modulus(p_peak - m.p_end, d_peak - m.d_end));
         explicit += 1;
         let modulus = dims.flexural_modulus(p_peak, d_peak);
         if explicit == 1 {
@@ -547,6 +568,8 @@ pub fn run_cyclic(
             modulus,
             max_deflection: d_max,
             peak_load: p_peak,
+            range_modulus,
+            trough_deflection: m.d_end,
             jump,
             limit,
             step: s.step_count,

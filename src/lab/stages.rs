@@ -11,11 +11,15 @@
 //!   stage).
 //! * **Cracks.** Cracked (D ≥ 0.5) and broken bonds at a given step, and the tallest
 //!   connected crack that starts at the beam's bottom. Two cracked bonds are connected when
-//!   they share a disc and their contact points lie within 1.5 (r_j + r_k) of each other,
-//!   where r_j and r_k are the radii of their other discs: the crack then runs round the
-//!   shared disc through the pore between the three. A crack starts at the bottom when its
-//!   lowest contact point lies within 10 % of the depth from the bottom face. It is a
-//!   macro-crack when it reaches at least half the depth.
+//!   their contact points lie within 0.75 (r_a + r_b + r_c + r_d) of each other, r_a … r_d
+//!   the radii of their four discs (1.5 disc diameters for equal discs), whether or not they
+//!   share a disc: a crack runs from bond to bond round a disc or across a pore. A crack
+//!   starts at the bottom when one of its discs reaches within 10 % of the depth from the
+//!   bottom face, so that a crack between two large discs of the bottom row counts. It is a
+//!   macro-crack when its highest contact point reaches at least half the depth.
+//!
+//! * **Recoverable loss.** How much of the eq.-16 modulus loss is permanent deflection and how
+//!   much stiffness ([`RecoverableLoss`]).
 
 use serde::Serialize;
 
@@ -187,6 +191,8 @@ pub struct CrackedBond {
     pub x: f64,
     /// Contact point (m).
     pub y: f64,
+    /// Lowest point of its two discs, min(y − r) (m).
+    pub low: f64,
     /// Step at which the bond cracked.
     pub cracked_step: u32,
     /// Step at which it broke (`u32::MAX` if intact).
@@ -217,12 +223,14 @@ impl CrackRecord {
             .iter()
             .filter(|b| b.cracked_step != u32::MAX)
             .map(|b| {
-                let (x, y) = super::cracks::contact_point(p, b.i as usize, b.j as usize);
+                let (i, j) = (b.i as usize, b.j as usize);
+                let (x, y) = super::cracks::contact_point(p, i, j);
                 CrackedBond {
                     i: b.i,
                     j: b.j,
                     x,
                     y,
+                    low: (p.y[i] - p.radius[i]).min(p.y[j] - p.radius[j]),
                     cracked_step: b.cracked_step,
                     broken_step: b.broken_step,
                 }
@@ -250,7 +258,8 @@ impl CrackRecord {
             .filter(|b| b.cracked_step <= s32)
             .collect();
         let broken = live.iter().filter(|b| b.broken_step <= s32).count();
-        // Union-find over the live cracked bonds, joined through shared discs.
+        // Union-find over the live cracked bonds, joined where their contact points lie close
+        // (with or without a shared disc: a crack also runs from bond to bond across a pore).
         let mut parent: Vec<usize> = (0..live.len()).collect();
         fn root(parent: &mut [usize], mut k: usize) -> usize {
             while parent[k] != k {
@@ -259,46 +268,42 @@ impl CrackRecord {
             }
             k
         }
-        let mut by_disc: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
-        for (k, b) in live.iter().enumerate() {
-            by_disc.entry(b.i).or_default().push(k);
-            by_disc.entry(b.j).or_default().push(k);
-        }
         let r = |d: u32| self.radius.get(d as usize).copied().unwrap_or(0.0);
-        for (&disc, ks) in &by_disc {
-            for (a, &ka) in ks.iter().enumerate() {
-                for &kb in &ks[a + 1..] {
-                    let (ba, bb) = (live[ka], live[kb]);
-                    let other = |b: &CrackedBond| if b.i == disc { b.j } else { b.i };
-                    let reach = 1.5 * (r(other(ba)) + r(other(bb)));
-                    let gap = ((ba.x - bb.x).powi(2) + (ba.y - bb.y).powi(2)).sqrt();
-                    if gap <= reach {
-                        let (ra, rb) = (root(&mut parent, ka), root(&mut parent, kb));
-                        if ra != rb {
-                            parent[ra.max(rb)] = ra.min(rb);
-                        }
+        let size = |b: &CrackedBond| r(b.i) + r(b.j);
+        for ka in 0..live.len() {
+            for kb in ka + 1..live.len() {
+                let (ba, bb) = (live[ka], live[kb]);
+                let reach = 0.75 * (size(ba) + size(bb));
+                let gap = ((ba.x - bb.x).powi(2) + (ba.y - bb.y).powi(2)).sqrt();
+                if gap <= reach {
+                    let (ra, rb) = (root(&mut parent, ka), root(&mut parent, kb));
+                    if ra != rb {
+                        parent[ra.max(rb)] = ra.min(rb);
                     }
                 }
             }
         }
-        // Per component: lowest point (y, x) and highest y.
-        let mut comps: std::collections::BTreeMap<usize, (f64, f64, f64)> = Default::default();
+        // Per component: its lowest disc point, the x of its lowest contact point, the lowest
+        // contact point's y and the highest.
+        let mut comps: std::collections::BTreeMap<usize, (f64, f64, f64, f64)> = Default::default();
         for (k, b) in live.iter().enumerate() {
             let c = root(&mut parent, k);
-            let e = comps
-                .entry(c)
-                .or_insert((f64::INFINITY, 0.0, f64::NEG_INFINITY));
-            if b.y < e.0 {
-                e.0 = b.y;
+            let e =
+                comps
+                    .entry(c)
+                    .or_insert((f64::INFINITY, 0.0, f64::INFINITY, f64::NEG_INFINITY));
+            e.0 = e.0.min(b.low);
+            if b.y < e.2 {
+                e.2 = b.y;
                 e.1 = b.x;
             }
-            e.2 = e.2.max(b.y);
+            e.3 = e.3.max(b.y);
         }
         let reach_bottom = self.bottom + 0.1 * self.depth;
         let tallest = comps
             .values()
             .filter(|c| c.0 <= reach_bottom)
-            .map(|c| ((c.2 - self.bottom) / self.depth, c.1))
+            .map(|c| ((c.3 - self.bottom) / self.depth, c.1))
             .fold(None, |best: Option<(f64, f64)>, c| match best {
                 Some(b) if b.0 >= c.0 => Some(b),
                 _ => Some(c),
@@ -355,6 +360,43 @@ pub struct FatigueBehaviour {
     /// The seed's picture: no macro-crack at the end of stage 2 and a macro-crack between
     /// the loading rollers at the end of the test.
     pub diffuse_then_macro_crack: bool,
+    /// How much of the modulus loss is stiffness and how much permanent deflection (absent
+    /// when the records carry no unloading secant).
+    pub recoverable: Option<RecoverableLoss>,
+}
+
+/// The eq.-16 modulus E = k P/δ takes the total mid-span deflection, so a beam that ratchets
+/// (its permanent deflection grows) loses "modulus" without losing stiffness. The unloading
+/// secant E_r = k ΔP/Δδ of each cycle ([`CycleRecord::range_modulus`]) does not see the
+/// permanent deflection, and 1/E − 1/E_r is the permanent deflection per unit peak load (in
+/// the units of 1/E). From the reference cycle (the one the initial modulus is taken at) to
+/// the last solved cycle:
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RecoverableLoss {
+    /// E_r of the last solved cycle over E_r of the reference cycle.
+    pub range_modulus_ratio: f64,
+    /// Share of the rise of 1/E that is the rise of 1/E − 1/E_r, the permanent deflection
+    /// (absent if 1/E did not rise). 1 means all of the loss is permanent deflection, 0 that
+    /// all of it is stiffness.
+    pub permanent_share: Option<f64>,
+}
+
+/// [`RecoverableLoss`] of a cyclic test's records; `initial_modulus` picks the reference
+/// cycle (the first record with that modulus, else the first with a secant).
+pub fn recoverable_loss(cycles: &[CycleRecord], initial_modulus: f64) -> Option<RecoverableLoss> {
+    let reference = cycles
+        .iter()
+        .find(|c| c.modulus == initial_modulus && c.range_modulus.is_some())
+        .or_else(|| cycles.iter().find(|c| c.range_modulus.is_some()))?;
+    let last = cycles.iter().rev().find(|c| c.range_modulus.is_some())?;
+    let (e0, er0) = (reference.modulus, reference.range_modulus?);
+    let (e1, er1) = (last.modulus, last.range_modulus?);
+    let rise = 1.0 / e1 - 1.0 / e0;
+    let permanent = (1.0 / e1 - 1.0 / er1) - (1.0 / e0 - 1.0 / er0);
+    Some(RecoverableLoss {
+        range_modulus_ratio: er1 / er0,
+        permanent_share: (rise > 0.0 && rise.is_finite()).then(|| permanent / rise),
+    })
 }
 
 /// The criteria of a finished cyclic test, from its cycle records (with the solver step at
@@ -393,6 +435,7 @@ pub fn behaviour(
         && states[2].between_loading_rollers;
     let fails_within_1e6 = failed && cycles_to_failure <= 1e6;
     FatigueBehaviour {
+        recoverable: recoverable_loss(cycles, initial_modulus),
         fails_within_1e6,
         stages,
         fails_through_three_stages: fails_within_1e6 && stages.is_some_and(|s| s.three_stages),
@@ -404,6 +447,7 @@ pub fn behaviour(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lab::JumpLimit;
 
     /// A constructed three-stage curve: −0.2 over the first 10 %, −0.05 over the middle,
     /// −0.25 over the last 10 %.
@@ -485,6 +529,7 @@ mod tests {
                     j: k + 1,
                     x: 0.1,
                     y: (2 * k + 2) as f64 * r,
+                    low: (2 * k) as f64 * r,
                     cracked_step: step,
                     broken_step: step + 10,
                 })
@@ -522,5 +567,90 @@ mod tests {
         let s = column(&high).at(10.0, 1000);
         assert_eq!(s.crack_height, 0.0);
         assert_eq!(s.crack_x_mm, None);
+    }
+
+    /// A record of a linear beam of recoverable compliance `c_r` (1/E_r) with permanent
+    /// deflection `c_p` per unit peak load: E = 1/(c_r + c_p).
+    fn ratcheting(cycle: f64, c_r: f64, c_p: f64) -> CycleRecord {
+        CycleRecord {
+            cycle,
+            modulus: 1.0 / (c_r + c_p),
+            max_deflection: 0.0,
+            peak_load: 1.0,
+            range_modulus: Some(1.0 / c_r),
+            trough_deflection: 0.0,
+            jump: 1.0,
+            limit: JumpLimit::default(),
+            step: 0,
+            census: Default::default(),
+        }
+    }
+
+    #[test]
+    fn the_recoverable_loss_tells_permanent_deflection_from_stiffness() {
+        // From c = 1.0 + 0.1 to 1.2 + 0.9: the compliance rises by 1.0, of which 0.8 is
+        // permanent deflection and 0.2 stiffness.
+        let cycles = [
+            ratcheting(1.0, 1.0, 0.05),
+            ratcheting(2.0, 1.0, 0.1),
+            ratcheting(50.0, 1.1, 0.5),
+            ratcheting(100.0, 1.2, 0.9),
+        ];
+        let r = recoverable_loss(&cycles, cycles[1].modulus).expect("secants");
+        assert!((r.range_modulus_ratio - 1.0 / 1.2).abs() < 1e-12, "{r:?}");
+        let share = r.permanent_share.expect("the compliance rose");
+        assert!((share - 0.8).abs() < 1e-12, "{share}");
+        // A beam that only loses stiffness has no permanent share.
+        let stiffness = [ratcheting(1.0, 1.0, 0.1), ratcheting(9.0, 2.0, 0.1)];
+        let r = recoverable_loss(&stiffness, stiffness[0].modulus).expect("secants");
+        assert!(r.permanent_share.expect("rose").abs() < 1e-12);
+        assert!((r.range_modulus_ratio - 0.5).abs() < 1e-12);
+        // Records without secants (older runs) give none.
+        let old = [CycleRecord {
+            range_modulus: None,
+            ..ratcheting(1.0, 1.0, 0.0)
+        }];
+        assert!(recoverable_loss(&old, old[0].modulus).is_none());
+    }
+
+    #[test]
+    fn a_crack_across_pores_from_a_large_bottom_disc_is_a_macro_crack() {
+        // Ten broken bonds, no two sharing a disc, zig-zagging up from y = 6 mm to 33 mm in
+        // steps of 3 mm (discs of radius 2 mm: reach 6 mm). The lowest bond joins two discs
+        // of the bottom row whose contact point is above the bottom tenth (5 mm) of the
+        // 50 mm depth, but whose discs reach down to 2 mm.
+        let zigzag = |k: u32| CrackedBond {
+            i: 2 * k,
+            j: 2 * k + 1,
+            x: 0.1 + if k % 2 == 0 { 1e-3 } else { -1e-3 },
+            y: (6 + 3 * k) as f64 * 1e-3,
+            low: (2 + 3 * k) as f64 * 1e-3,
+            cracked_step: 5,
+            broken_step: 5,
+        };
+        let rec = CrackRecord {
+            bonds: (0..10).map(zigzag).collect(),
+            radius: vec![2e-3; 20],
+            bottom: 0.0,
+            depth: 0.05,
+            loading: (0.075, 0.125),
+        };
+        let s = rec.at(1.0, 10);
+        assert!((s.crack_height - 0.66).abs() < 1e-9, "{s:?}");
+        assert!(s.macro_crack && s.between_loading_rollers);
+        // Spread the bonds 7 mm apart and they are separate cracks, none tall.
+        let apart = CrackRecord {
+            bonds: (0..10)
+                .map(|k| CrackedBond {
+                    y: (6 + 7 * k) as f64 * 1e-3,
+                    low: (2 + 7 * k) as f64 * 1e-3,
+                    ..zigzag(k)
+                })
+                .collect(),
+            ..rec.clone()
+        };
+        let s = apart.at(1.0, 10);
+        assert!((s.crack_height - 0.12).abs() < 1e-9, "{s:?}");
+        assert!(!s.macro_crack);
     }
 }

@@ -74,15 +74,16 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
     write_json(&dir.file("summary.json"), &run.summary)?;
     let e0 = run.result.initial_modulus;
     // The schema's four columns, then the jump after each explicit cycle and what set it,
-    // then the cycle's bond census.
+    // then the cycle's bond census, the unloading secant modulus and the trough deflection.
     let mut csv = String::from(
         "cycle,flexural_modulus_mpa,modulus_ratio,max_deflection_mm,jump,jump_limit,\
-         tiring_bonds,yielding_bonds,left_criterion_bonds,cracked_bonds,broken_bonds\n",
+         tiring_bonds,yielding_bonds,left_criterion_bonds,cracked_bonds,broken_bonds,\
+         range_modulus_mpa,trough_deflection_mm\n",
     );
     for c in &run.result.cycles {
         let b = &c.census;
         csv.push_str(&format!(
-            "{},{:.6e},{:.6e},{:.6e},{},{},{},{},{},{},{}\n",
+            "{},{:.6e},{:.6e},{:.6e},{},{},{},{},{},{},{},{},{:.6e}\n",
             c.cycle,
             c.modulus * 1e-6,
             c.modulus / e0,
@@ -93,7 +94,10 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
             b.yielding,
             b.left_criterion,
             b.cracked,
-            b.broken
+            b.broken,
+            c.range_modulus
+                .map_or_else(String::new, |e| format!("{:.6e}", e * 1e-6)),
+            c.trough_deflection * 1e3
         ));
     }
     write_file(&dir.file("degradation.csv"), csv.as_bytes())?;
