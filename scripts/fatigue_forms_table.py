@@ -33,8 +33,16 @@ def row(variant, seed, d, run_dir):
         bounds, slopes, stages = "–", "–", "–"
     picture = " → ".join(
         f'{c["cracked"]}/{c["broken"]}' + (" M" if c["macro_crack"] else "") for c in cracks)
-    return [variant, str(seed), life, d["failure_mode"], final_ratio(run_dir), bounds, slopes, stages, picture,
-            "yes" if b["diffuse_then_macro_crack"] else "no", str(d["explicit_cycles"]),
+    height = f'{cracks[-1]["crack_height"]:.2f}' if cracks else "–"
+    rec = b.get("recoverable")
+    if rec:
+        share = rec.get("permanent_share")
+        recov = f'{rec["range_modulus_ratio"]:.2f}'
+        share = "–" if share is None else f"{share:.2f}"
+    else:
+        recov, share = "–", "–"
+    return [variant, str(seed), life, d["failure_mode"], final_ratio(run_dir), recov, share, bounds, slopes,
+            stages, picture, height, "yes" if b["diffuse_then_macro_crack"] else "no", str(d["explicit_cycles"]),
             f'{d["wall_s"]:.0f}']
 
 
@@ -53,9 +61,9 @@ def main():
             if run.startswith("seed") and os.path.isfile(path):
                 with open(path) as f:
                     rows.append(row(variant, run[4:], json.load(f), os.path.join(vdir, run)))
-    head = ["variant", "packing", "N_f", "end", "E/E₀ at the end", "stage ends (N/N_f)", "stage slopes",
-            "three stages", "cracked/broken at stage ends (M = macro-crack)",
-            "diffuse, then macro-crack", "solved cycles", "wall (s)"]
+    head = ["variant", "packing", "N_f", "end", "E/E₀ at the end", "E_r/E_r0 at the end", "permanent share",
+            "stage ends (N/N_f)", "stage slopes", "three stages", "cracked/broken at stage ends (M = macro-crack)",
+            "crack height / depth", "diffuse, then macro-crack", "solved cycles", "wall (s)"]
     if "--csv" in sys.argv:
         print(",".join(head))
         for r in rows:
