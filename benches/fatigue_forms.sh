@@ -22,6 +22,10 @@
 #   OMEGA=0.92 FAILURE_RATIO=0.05 …
 #       (the fatigue criterion ω instead of the scene's 0.84; the modulus ratio that ends
 #       the test instead of 0.5, so that a run goes on to its collapse)
+#   SOFTENING_MM=0.005 …
+#       (the bonds' normal and shear softening lengths u_c instead of the scene's 0.02 mm;
+#       the full-size runs then measure P_ult of their packing first, as its strength
+#       changes with u_c)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-reports/fatigue_forms}
@@ -34,8 +38,12 @@ jobs=${JOBS:-2}
 scene_src=${SCENE:-data/scenes/four_point_cyclic.toml}
 paris_m=${PARIS_M:-1.2}
 paris_c=${PARIS_C:-1.8e-11}
+softening=${SOFTENING_MM:-}
 full=false
-[ "$scene_src" = data/scenes/four_point_cyclic.toml ] && full=true
+[ "$scene_src" = data/scenes/four_point_cyclic.toml ] && [ -z "$softening" ] && full=true
+soften=()
+[ -n "$softening" ] && soften=(-e "s|^softening_normal_mm = 0.02|softening_normal_mm = $softening|"
+    -e "s|^softening_shear_mm = 0.02|softening_shear_mm = $softening|")
 
 # name: stress_intensity displacement criterion [off: the plain damage–plasticity law]
 #       [tire: yield_cycles = "plastic_and_fatigue", a yielding cycle tires the bond too]
@@ -98,7 +106,7 @@ for name in "${names[@]}"; do
             -e "s|^paris_m = 1.2|paris_m = $paris_m|" \
             -e "s|^omega = 0.84|omega = $omega\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"\nyield_cycles = \"$yield_cycles\"$extra|" \
             -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
-            "$scene_src" >"$scene"
+            "${soften[@]}" "$scene_src" >"$scene"
         tasks+=("$scene $dir")
     done
 done

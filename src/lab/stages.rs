@@ -691,7 +691,7 @@ mod tests {
         let zigzag = |k: u32| CrackedBond {
             i: 2 * k,
             j: 2 * k + 1,
-            x: 0.1 + if k % 2 == 0 { 1e-3 } else { -1e-3 },
+            x: 0.1 + if k.is_multiple_of(2) { 1e-3 } else { -1e-3 },
             y: (6 + 3 * k) as f64 * 1e-3,
             low: (2 + 3 * k) as f64 * 1e-3,
             cracked_step: 5,
