@@ -1,6 +1,7 @@
 //! Virtual laboratory tests: the four-point-bending rig, data reduction and the test drivers.
 
 pub mod census;
+pub mod crack_path;
 pub mod cracks;
 pub mod cyclic;
 pub mod four_point;
