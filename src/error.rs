@@ -24,11 +24,20 @@ impl fmt::Display for InputError {
         if let Some(l) = self.line {
             write!(f, ":{l}")?;
         }
-        write!(
-            f,
-            ": field `{}` = {}: {}",
-            self.field, self.value, self.allowed
-        )
+        // A value with a line break or another control character is shown escaped, so
+        // that the message stays one line.
+        let value: String = self
+            .value
+            .chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_default().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect();
+        write!(f, ": field `{}` = {value}: {}", self.field, self.allowed)
     }
 }
 
@@ -52,6 +61,8 @@ pub enum SimFailure {
     /// The quasi-static solver found no equilibrium where the test needs one (for example
     /// at a cyclic test's trough load).
     NoStaticEquilibrium,
+    /// A measured quantity (load, deflection, modulus) came out as NaN or infinite.
+    NonFiniteResult,
 }
 
 impl fmt::Display for SimFailure {
@@ -63,6 +74,7 @@ impl fmt::Display for SimFailure {
             SimFailure::PackingFailed => "packing_failed",
             SimFailure::NotQuasiStatic => "not_quasi_static",
             SimFailure::NoStaticEquilibrium => "no_static_equilibrium",
+            SimFailure::NonFiniteResult => "non_finite_result",
         };
         f.write_str(s)
     }
@@ -133,6 +145,9 @@ pub enum Error {
     /// A benchmark child process failed.
     #[error("benchmark: {0}")]
     Bench(String),
+    /// Every run a command made failed: it has no result to report.
+    #[error("{0}")]
+    Failed(String),
     /// A batch scheduler (Slurm) refused a job, or tasks of a job array left no result.
     #[error("slurm: {0}")]
     Cluster(String),

@@ -582,7 +582,7 @@ fn real_scale_twin_without_bounds_is_recovered_through_the_stress_scale() {
         "--seeds",
         "101,102,103,104,105,106,107,108",
         "--out",
-        d.to_str().unwrap(),
+        d.join("twin").to_str().unwrap(),
         "--set",
         // σt0 first: alone it breaks C0 > σt0·tan φ against the scene's C0 (74 kPa), so
         // this also checks that `--set` applies every field before the scene's rules.
@@ -591,7 +591,12 @@ fn real_scale_twin_without_bounds_is_recovered_through_the_stress_scale() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let scene = std::fs::canonicalize(SCENE).unwrap();
     let curves: Vec<String> = (101..=108)
-        .map(|s| format!("\"{}\"", d.join(format!("beam_{s}.csv")).display()))
+        .map(|s| {
+            format!(
+                "\"{}\"",
+                d.join("twin").join(format!("beam_{s}.csv")).display()
+            )
+        })
         .collect();
     let camp = d.join("campaign.toml");
     std::fs::write(
@@ -743,6 +748,22 @@ also = ["cohesion_kpa"]
             .any(|r| r["setting"]["field"] == "bond_width_ratio")
     );
     assert!(out.join("sensitivity/sensitivity.md").exists());
+    // The study's runs and time are counted in the campaign's, and shown apart.
+    let runs = s["sensitivity_runs"].as_u64().unwrap();
+    assert_eq!(runs, rows.len() as u64, "one packing per setting");
+    let searched = m["points"].as_u64().unwrap();
+    assert!(
+        s["dem_evaluations"].as_u64().unwrap() >= runs + searched,
+        "{s}"
+    );
+    let (wall, study) = (
+        s["wall_s"].as_f64().unwrap(),
+        s["sensitivity_wall_s"].as_f64().unwrap(),
+    );
+    assert!(
+        study > 0.0 && wall > study,
+        "wall {wall} s, study {study} s"
+    );
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(index.contains("sensitivity/sensitivity.md"));
     // Without it: the same calibration (from the run database), no study.
@@ -753,7 +774,12 @@ also = ["cohesion_kpa"]
         never.join("evaluations.jsonl"),
     )
     .unwrap();
-    let s = run(&never, &["--resume", "--sensitivity", "never"]);
+    // The user made that folder: cemdem writes into it only when told to.
+    let s = run(
+        &never,
+        &["--resume", "--sensitivity", "never", "--overwrite"],
+    );
+    assert_eq!(s["sensitivity_runs"], 0);
     assert!(s["monotonic"].get("sensitivity").is_none());
     assert!(!never.join("sensitivity").exists());
 }

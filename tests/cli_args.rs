@@ -1,7 +1,8 @@
 //! No panic and no hang from any numeric command-line value: every subcommand, given a zero,
-//! a negative, a NaN and absurdly large values of each numeric argument, either succeeds or
-//! exits with code 2 and one line that names the argument — never a panic (101), another
-//! failure, or a run of more than a few seconds.
+//! a negative, a NaN and absurdly large values of each numeric argument, does what the case
+//! says that value must give — success for the values in range (within a few seconds), and
+//! for every other value exit code 2 with one line that names the argument and no output
+//! folder — never a panic (101), another failure, or a run of more than a few seconds.
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -22,6 +23,9 @@ struct Case {
     /// calibration cases stop at `--resume` without a run database, so that an accepted value
     /// does not start a campaign).
     accepted: Option<&'static str>,
+    /// The values of [`VALUES`] in range for this argument: accepted; every other one must be
+    /// refused.
+    valid: &'static [&'static str],
 }
 
 fn case(args: &[&'static str], arg: &'static str) -> Case {
@@ -29,6 +33,14 @@ fn case(args: &[&'static str], arg: &'static str) -> Case {
         args: args.to_vec(),
         arg,
         accepted: None,
+        valid: &[],
+    }
+}
+
+impl Case {
+    fn valid(mut self, values: &'static [&'static str]) -> Self {
+        self.valid = values;
+        self
     }
 }
 
@@ -78,6 +90,13 @@ fn cases() -> Vec<Case> {
     ];
     let with = |base: &[&'static str], extra: &[&'static str], arg| {
         let mut v = base.to_vec();
+        // An argument the extra part gives is not given twice.
+        if let Some(k) = v
+            .iter()
+            .position(|a| *a == extra[0] && extra[0] == "--threads")
+        {
+            v.drain(k..k + 2);
+        }
         v.extend_from_slice(extra);
         let mut c = case(&v, arg);
         if base[0] == "calibrate" {
@@ -86,11 +105,11 @@ fn cases() -> Vec<Case> {
         c
     };
     vec![
-        with(&run, &["--seed", "{}"], "--seed"),
-        with(&run, &["--threads", "{}"], "--threads"),
+        with(&run, &["--seed", "{}"], "--seed").valid(&["0", "100000000000"]),
+        with(&run, &["--threads", "{}"], "--threads").valid(&["0"]),
         with(&bench, &["--steps", "{}"], "--steps"),
         with(&bench, &["--repeats", "{}"], "--repeats"),
-        with(&bench, &["--threads", "{}"], "--threads"),
+        with(&bench, &["--threads", "{}"], "--threads").valid(&["0"]),
         with(&bench, &["--discs", "{}"], "--discs"),
         with(&bench, &["--bond-factor", "{}"], "--bond-factor"),
         with(&bench, &["--static", "--repeats", "{}"], "--repeats"),
@@ -120,11 +139,12 @@ fn cases() -> Vec<Case> {
                 "{}",
             ],
             "--threads",
-        ),
+        )
+        .valid(&["0"]),
         with(&study, &["--settings", "{}"], "--settings"),
         with(&study, &["--reference", "{}"], "--reference"),
         with(&study, &["--samples", "{}"], "--samples"),
-        with(&study, &["--threads", "{}"], "--threads"),
+        with(&study, &["--threads", "{}"], "--threads").valid(&["0"]),
         case(
             &[
                 "study",
@@ -140,7 +160,8 @@ fn cases() -> Vec<Case> {
         case(
             &["study", "damping", MONO, "--settings", "{}", "--out", "OUT"],
             "--settings",
-        ),
+        )
+        .valid(&["0"]),
         case(
             &[
                 "study",
@@ -178,7 +199,8 @@ fn cases() -> Vec<Case> {
                 "{}",
             ],
             "--threads",
-        ),
+        )
+        .valid(&["0"]),
         case(
             &[
                 "ensemble",
@@ -192,12 +214,12 @@ fn cases() -> Vec<Case> {
             ],
             "--stress-ratios",
         ),
-        with(&calibrate, &["--threads", "{}"], "--threads"),
+        with(&calibrate, &["--threads", "{}"], "--threads").valid(&["0"]),
         with(&calibrate, &["--target", "{}"], "--target"),
         with(&calibrate, &["--fatigue-target", "{}"], "--fatigue-target"),
         with(&calibrate, &["--direct-starts", "{}"], "--direct-starts"),
         with(&calibrate, &["--direct-budget", "{}"], "--direct-budget"),
-        with(&twin, &["--threads", "{}"], "--threads"),
+        with(&twin, &["--threads", "{}"], "--threads").valid(&["0"]),
         case(
             &[
                 "twin",
@@ -210,7 +232,8 @@ fn cases() -> Vec<Case> {
                 "1",
             ],
             "--seeds",
-        ),
+        )
+        .valid(&["0", "100000000000"]),
         with(&twin, &["--set", "contact_modulus_gpa={}"], "--set"),
         with(&twin, &["--set", "dilation_angle_deg={}"], "--set"),
         case(
@@ -259,7 +282,14 @@ fn invoke(args: &[String]) -> (Option<i32>, String, Duration) {
 #[test]
 fn every_numeric_argument_is_refused_or_accepted_never_a_panic_or_a_hang() {
     let root = std::env::temp_dir().join(format!("cemdem-args-{}", std::process::id()));
-    type Job = (String, Vec<String>, &'static str, Option<&'static str>);
+    type Job = (
+        String,
+        Vec<String>,
+        &'static str,
+        Option<&'static str>,
+        bool,
+        PathBuf,
+    );
     let jobs: Vec<Job> = cases()
         .iter()
         .enumerate()
@@ -276,7 +306,8 @@ fn every_numeric_argument_is_refused_or_accepted_never_a_panic_or_a_hang() {
                         a => a.to_string(),
                     })
                     .collect();
-                (args.join(" "), args, c.arg, c.accepted)
+                let valid = c.valid.contains(v);
+                (args.join(" "), args, c.arg, c.accepted, valid, out)
             })
         })
         .collect();
@@ -288,16 +319,17 @@ fn every_numeric_argument_is_refused_or_accepted_never_a_panic_or_a_hang() {
             s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some((line, args, arg, accepted)) = jobs.get(k) else {
+                    let Some((line, args, arg, accepted, valid, out)) = jobs.get(k) else {
                         break;
                     };
                     let (code, err, wall) = invoke(args);
-                    let ok = match code {
-                        Some(0) => wall < LIMIT,
-                        Some(2) => {
-                            err.lines().count() == 1
-                                && (err.contains(arg) || accepted.is_some_and(|a| err.contains(a)))
-                        }
+                    let one_line = err.lines().count() == 1;
+                    let ok = match (valid, accepted, code) {
+                        // In range: the command runs (a calibration stops at `--resume`).
+                        (true, None, Some(0)) => wall < LIMIT,
+                        (true, Some(a), Some(2)) => one_line && err.contains(a),
+                        // Out of range: refused, naming the argument, with no output folder.
+                        (false, _, Some(2)) => one_line && err.contains(arg) && !out.exists(),
                         _ => false,
                     };
                     if !ok {
@@ -344,4 +376,94 @@ fn the_static_benchmark_reports_a_factorisation_and_an_iteration_cost() {
     assert_eq!(cols[2], 3.0 * cols[0] + 1.0, "{row}");
     assert!(cols[3] >= cols[2], "{row}");
     assert!(cols[4] > 0.0 && cols[5] > 0.0, "{row}");
+}
+
+/// Runs cemdem in `cwd`; returns (exit code, stderr).
+fn run_in(args: &[&str], cwd: &std::path::Path) -> (Option<i32>, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_cemdem"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_backend_options_and_repeated_values_are_refused_with_no_output() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mono = format!("{root}/tests/data/tiny_monotonic.toml");
+    let cyc = format!("{root}/tests/data/tiny_cyclic_one.toml");
+    let campaign = format!("{root}/calibrations/twin_small_monotonic.toml");
+    let tmp = std::env::temp_dir().join(format!("cemdem-backend-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let out = tmp.join("out");
+    let o = out.to_str().unwrap();
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["sn", &cyc, "--stress-ratios", "0.8", "--out", o],
+        vec!["ensemble", &mono, "--samples", "1", "--out", o],
+        vec!["calibrate", &campaign, "--out", o],
+    ];
+    let options: [(&str, &str); 6] = [
+        ("--poll-s", "0"),
+        ("--poll-s", "NaN"),
+        ("--cpus-per-task", "0"),
+        ("--time-limit", "two hours"),
+        ("--sbatch-line", "--account=x\n#SBATCH --mem=1T"),
+        ("--partition", "a\nb"),
+    ];
+    let mut failures = Vec::new();
+    for c in &commands {
+        for (opt, value) in options {
+            let mut args = c.clone();
+            args.extend(["--backend", "slurm", opt, value]);
+            let (code, err) = run_in(&args, &tmp);
+            if !(code == Some(2) && err.lines().count() == 1 && err.contains(opt) && !out.exists())
+            {
+                failures.push(format!("{args:?}: exit {code:?}, {err}"));
+            }
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    }
+    // The same stress ratio or seed twice would count one run twice.
+    for args in [
+        vec!["sn", &cyc, "--stress-ratios", "0.8,0.8", "--out", o],
+        vec![
+            "ensemble",
+            &cyc,
+            "--samples",
+            "1",
+            "--stress-ratios",
+            "0.8,0.8",
+            "--out",
+            o,
+        ],
+        vec!["twin", &mono, "--seeds", "3,3", "--out", o],
+    ] {
+        let (code, err) = run_in(&args, &tmp);
+        if !(code == Some(2) && err.contains("twice") && !out.exists()) {
+            failures.push(format!("{args:?}: exit {code:?}, {err}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+#[test]
+fn design_needs_no_file_beside_the_binary_or_the_source_tree() {
+    // The default reliability factors are built in: from a folder far from the sources, with
+    // no --reliability-factors, the table is written.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let tmp = std::env::temp_dir().join(format!("cemdem-design-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let input = format!("{root}/reports/ensembles/four_point_monotonic_16");
+    let (code, err) = run_in(&["design", &input, "--out", "table"], &tmp);
+    assert_eq!(code, Some(0), "{err}");
+    let csv = std::fs::read_to_string(tmp.join("table/design_allowable.csv")).unwrap();
+    assert!(csv.lines().count() > 2, "{csv}");
+    let _ = std::fs::remove_dir_all(&tmp);
 }

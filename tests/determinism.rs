@@ -14,6 +14,10 @@ use cemdem::solver::ParallelTasks;
 /// Tasks each pass must offer for two threads to share it in earnest.
 const MIN_TASKS: usize = 4;
 
+/// The tests of this file run one at a time: two pools of two threads on a two-core machine
+/// leave a worker too little CPU to take its share, and the share is what is checked.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -37,11 +41,25 @@ fn summary_without_wall_time(dir: &Path) -> String {
         .join("\n")
 }
 
-fn assert_split(tasks: ParallelTasks) {
+/// Least share of the pair work each of two threads must have done for the run to count as
+/// split between them.
+const MIN_SHARE: f64 = 0.1;
+
+fn assert_split(tasks: ParallelTasks, threads: usize) {
     assert!(
         tasks.pair_tasks >= MIN_TASKS && tasks.integration_tasks >= MIN_TASKS,
         "the specimen no longer splits the step into {MIN_TASKS} tasks per pass: {tasks:?}"
     );
+    // The work the threads did, not the tasks offered: with two threads, both computed a
+    // real share of the pairs; with one, one worker did all of it.
+    let work = tasks.pair_work_by_worker;
+    let total: u64 = work.iter().sum();
+    let busy = work
+        .iter()
+        .filter(|&&w| w as f64 >= MIN_SHARE * total as f64)
+        .count();
+    assert!(total > 0, "no pair work recorded: {work:?}");
+    assert_eq!(busy, threads, "pair work by worker thread: {work:?}");
 }
 
 fn assert_same_files(a: &Path, b: &Path, files: &[&str]) {
@@ -58,13 +76,14 @@ fn assert_same_files(a: &Path, b: &Path, files: &[&str]) {
 
 #[test]
 fn a_monotonic_run_writes_the_same_bytes_with_one_and_two_threads() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let scene = Scene::load(Path::new("tests/data/threads_monotonic.toml")).unwrap();
     let dirs = [out_dir("mono-1"), out_dir("mono-2")];
     for (threads, dir) in [1, 2].into_iter().zip(&dirs) {
         let run = pool(threads)
             .install(|| run_monotonic_scene(&scene, &mut |_| {}))
             .unwrap();
-        assert_split(run.parallel_tasks);
+        assert_split(run.parallel_tasks, threads);
         assert!(run.result.curve.len() > 50);
         write_monotonic_outputs(&run, &scene, dir).unwrap();
     }
@@ -76,6 +95,7 @@ fn a_monotonic_run_writes_the_same_bytes_with_one_and_two_threads() {
 
 #[test]
 fn a_cyclic_run_writes_the_same_bytes_with_one_and_two_threads() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let scene = Scene::load(Path::new("tests/data/threads_cyclic.toml")).unwrap();
     let dirs = [out_dir("cyc-1"), out_dir("cyc-2")];
     let mut tired = false;
@@ -83,7 +103,7 @@ fn a_cyclic_run_writes_the_same_bytes_with_one_and_two_threads() {
         let run = pool(threads)
             .install(|| run_cyclic_scene(&scene, &mut |_| {}))
             .unwrap();
-        assert_split(run.parallel_tasks);
+        assert_split(run.parallel_tasks, threads);
         assert_eq!(run.result.cycles.len(), 2);
         // The first cycle's jump was set by a tiring bond, not `none`.
         tired = run.result.cycles[0].limit != JumpLimit::None;

@@ -42,7 +42,13 @@ fn the_energy_balance_closes_within_one_percent_and_costs_no_accuracy() {
     assert!(r.peak_index + 5 < r.curve.len(), "stopped at the peak");
     assert!(e.plastic_j > 0.1 * e.external_work_j, "{e:?}");
     assert!(e.damage_j > 0.0 && e.damping_j > 0.0, "{e:?}");
-    assert!(e.elastic_j > 0.0 && e.kinetic_j >= 0.0, "{e:?}");
+    // The discs move slowly in a quasi-static test: some kinetic energy, a small share of the
+    // work (a sign or a factor error in it would break one bound or the other).
+    assert!(e.elastic_j > 0.0, "{e:?}");
+    assert!(
+        e.kinetic_j > 0.0 && e.kinetic_j < 0.05 * e.external_work_j,
+        "{e:?}"
+    );
     // The pair work from the integration agrees with the pairs' own account of it.
     assert!(e.law_residual.abs() < 1e-3, "{e:?}");
     assert_eq!(

@@ -17,7 +17,21 @@ fn full_size_packing_follows_the_grading_and_porosity() {
         "porosity {}",
         st.porosity
     );
-    assert!(st.max_overlap_ratio <= spec.overlap_tolerance);
+    // The overlap of the discs as placed, measured here over every pair (not the packer's
+    // own account of it, which it checks before it returns).
+    let (x, y, r) = (&s.packing.x, &s.packing.y, &s.packing.r);
+    let mut worst = 0.0f64;
+    for a in 0..x.len() {
+        for b in a + 1..x.len() {
+            let d = (x[b] - x[a]).hypot(y[b] - y[a]);
+            worst = worst.max((r[a] + r[b] - d) / r[a].min(r[b]));
+        }
+    }
+    assert!(
+        worst <= spec.overlap_tolerance,
+        "largest overlap {worst} of the smaller radius, tolerance {}",
+        spec.overlap_tolerance
+    );
     let total: usize = st.classes.iter().map(|c| c.count).sum();
     assert_eq!(total, st.particles);
     // Filler discs dominate the count; coarse discs up to 19 mm exist.

@@ -30,8 +30,10 @@ fn one_thread<T: Send>(f: impl FnOnce() -> T + Send) -> T {
 enum Expect {
     Finite,
     Fails(SimFailure),
+    /// Refused before the run, as an input error naming this field.
+    Refused(&'static str),
 }
-use Expect::{Fails, Finite};
+use Expect::{Fails, Finite, Refused};
 
 /// Asserts that the case gave exactly its expected outcome (and, if finite, that every
 /// listed output is finite).
@@ -52,6 +54,13 @@ fn outcome<T>(
         Err(Error::Simulation { kind, message }) => {
             eprintln!("{name}: stopped with {kind}: {message}");
             Fails(kind)
+        }
+        Err(Error::Input(e)) => {
+            eprintln!("{name}: refused: {e}");
+            match expect {
+                Refused(field) if e.field == field => expect,
+                _ => panic!("{name}: refused as input: {e}"),
+            }
         }
         Err(e) => panic!("{name}: unclassified error {e}"),
     };
@@ -112,7 +121,7 @@ fn stiff_and_soft_contacts() {
     monotonic("E0 × 1e3", Finite, |s| {
         s.file.material.contact_modulus_gpa *= 1e3
     });
-    monotonic("E0 × 1e-3", Fails(SimFailure::NotQuasiStatic), |s| {
+    monotonic("E0 × 1e-3", Refused("numerics.record_every"), |s| {
         s.file.material.contact_modulus_gpa *= 1e-3
     });
 }

@@ -186,6 +186,36 @@ pub struct Campaign {
 }
 
 fn bad(file: &str, text: &str, key: &str, value: String, allowed: String) -> InputError {
+    // A parameter's field (`monotonic.parameters.<name>[.<field>]`): the line of the last
+    // parameter of that name (a name given twice is wrong at its second place), or of the
+    // field below it.
+    if let Some((_, rest)) = key.split_once(".parameters.") {
+        let (name, field) = rest.split_once('.').unwrap_or((rest, ""));
+        let lines: Vec<&str> = text.lines().collect();
+        let at = lines.iter().rposition(|l| {
+            l.trim_start()
+                .strip_prefix("name")
+                .and_then(|r| r.trim_start().strip_prefix('='))
+                .is_some_and(|r| r.trim().trim_matches('"') == name)
+        });
+        let line = at.map(|a| {
+            if field.is_empty() {
+                return a + 1;
+            }
+            lines[a..]
+                .iter()
+                .take_while(|l| !l.trim_start().starts_with('['))
+                .position(|l| l.trim_start().starts_with(field))
+                .map_or(a + 1, |k| a + k + 1)
+        });
+        return InputError {
+            file: file.into(),
+            line,
+            field: key.into(),
+            value,
+            allowed,
+        };
+    }
     // The line: the first that starts with the key's last part, after the key's section
     // header if it has one (`fatigue.specimens` is looked for below `[fatigue]`).
     let last = key.rsplit('.').next().unwrap_or(key);
@@ -226,8 +256,25 @@ impl Campaign {
         let base = path.parent().unwrap_or(Path::new("."));
         let m = &file.monotonic;
         check_stage(&name, &text, "monotonic", &m.parameters, false)?;
-        check_design(&name, &text, "monotonic", m.initial_points)?;
-        if m.specimens == 0 || m.specimens > 64 {
+        check_design(
+            &name,
+            &text,
+            "monotonic",
+            m.initial_points,
+            m.infill_points,
+            m.exploit_every,
+            m.confirm_specimens,
+        )?;
+        if m.curves.len() > MAX_CURVES {
+            return Err(bad(
+                &name,
+                &text,
+                "monotonic.curves",
+                format!("{} files", m.curves.len()),
+                format!("1 to {MAX_CURVES} curve files"),
+            ));
+        }
+        if m.specimens == 0 || m.specimens > MAX_SPECIMENS {
             return Err(bad(
                 &name,
                 &text,
@@ -303,7 +350,47 @@ fn fatigue_data(
     let file_fidelity = fidelity;
 
     check_stage(name, text, "fatigue", &f.parameters, true)?;
-    check_design(name, text, "fatigue", f.initial_points)?;
+    check_design(
+        name,
+        text,
+        "fatigue",
+        f.initial_points,
+        f.infill_points,
+        f.exploit_every,
+        f.confirm_specimens,
+    )?;
+    if f.specimens == 0 || f.specimens > MAX_SPECIMENS {
+        return Err(bad(
+            name,
+            text,
+            "fatigue.specimens",
+            f.specimens.to_string(),
+            format!("1–{MAX_SPECIMENS}"),
+        ));
+    }
+    if f.degradation.len() > MAX_CURVES {
+        return Err(bad(
+            name,
+            text,
+            "fatigue.degradation",
+            format!("{} files", f.degradation.len()),
+            format!("at most {MAX_CURVES} degradation files"),
+        ));
+    }
+    for (weight, key) in [
+        (f.sn_weight, "sn_weight"),
+        (f.degradation_weight, "degradation_weight"),
+    ] {
+        if !(weight.is_finite() && (0.0..=1e6).contains(&weight)) {
+            return Err(bad(
+                name,
+                text,
+                &format!("fatigue.{key}"),
+                weight.to_string(),
+                "a weight in [0, 1e6]".into(),
+            ));
+        }
+    }
     if let Some(cap) = f.life_cap
         && !(cap > 1.0 && cap.is_finite())
     {
@@ -378,24 +465,70 @@ fn fatigue_data(
     })
 }
 
+/// Most points of a stage's initial design, and most infill points: each is a DEM run per
+/// packing, and the surrogate's cost grows with the cube of their number.
+pub const MAX_POINTS: usize = 1000;
+
+/// Most lab curve files of one kind a stage reads.
+pub const MAX_CURVES: usize = 1000;
+
+/// Most packings per point (calibration and confirmation).
+pub const MAX_SPECIMENS: usize = 64;
+
 /// The initial design must give the first surrogate enough points: 3 (the curve emulator's
-/// minimum; a GP through 2 points has no shape to learn either).
+/// minimum; a GP through 2 points has no shape to learn either), and at most [`MAX_POINTS`];
+/// the infill, the exploitation interval and the confirmation packings are bounded too.
 fn check_design(
     file: &str,
     text: &str,
     stage: &str,
     initial_points: Option<usize>,
+    infill_points: usize,
+    exploit_every: usize,
+    confirm_specimens: usize,
 ) -> Result<(), InputError> {
-    match initial_points {
-        Some(n) if n < 3 => Err(bad(
+    let field = |f: &str| format!("{stage}.{f}");
+    if let Some(n) = initial_points
+        && !(3..=MAX_POINTS).contains(&n)
+    {
+        return Err(bad(
             file,
             text,
-            &format!("{stage}.initial_points"),
+            &field("initial_points"),
             n.to_string(),
-            "at least 3 (the first surrogate is fitted to the initial design)".into(),
-        )),
-        _ => Ok(()),
+            format!(
+                "3 (the first surrogate is fitted to the initial design) to {MAX_POINTS} points"
+            ),
+        ));
     }
+    if infill_points > MAX_POINTS {
+        return Err(bad(
+            file,
+            text,
+            &field("infill_points"),
+            infill_points.to_string(),
+            format!("0 to {MAX_POINTS} points"),
+        ));
+    }
+    if exploit_every > MAX_POINTS {
+        return Err(bad(
+            file,
+            text,
+            &field("exploit_every"),
+            exploit_every.to_string(),
+            format!("0 (never) to {MAX_POINTS}"),
+        ));
+    }
+    if confirm_specimens > MAX_SPECIMENS {
+        return Err(bad(
+            file,
+            text,
+            &field("confirm_specimens"),
+            confirm_specimens.to_string(),
+            format!("0 to {MAX_SPECIMENS} packings"),
+        ));
+    }
+    Ok(())
 }
 
 /// Each bound of each parameter, set alone in the stage's scene, must satisfy the scene
@@ -449,6 +582,7 @@ fn check_stage(
             "1–8 free parameters".into(),
         ));
     }
+    let mut seen: Vec<&str> = Vec::new();
     for p in params {
         p.check(fatigue).map_err(|why| {
             bad(
@@ -459,6 +593,29 @@ fn check_stage(
                 why,
             )
         })?;
+        for f in p.fields() {
+            if seen.contains(&f) {
+                return Err(bad(
+                    file,
+                    text,
+                    &format!("{stage}.parameters.{}", p.name),
+                    f.to_string(),
+                    format!("each scene field set by one parameter only (`{f}` is set twice)"),
+                ));
+            }
+            seen.push(f);
+        }
+        if let Some(t) = p.truth
+            && !(t.is_finite() && (p.lower.is_nan() || (p.lower..=p.upper).contains(&t)))
+        {
+            return Err(bad(
+                file,
+                text,
+                &format!("{stage}.parameters.{}.truth", p.name),
+                t.to_string(),
+                format!("a value within the bounds {}–{}", p.lower, p.upper),
+            ));
+        }
     }
     Ok(())
 }

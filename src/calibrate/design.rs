@@ -107,6 +107,15 @@ mod tests {
             / 20.0;
         let m = min_distance(&maximin_lhs(20, 3, 1, 20));
         assert!(m > 1.3 * mean_random, "{m} vs {mean_random}");
-        assert_eq!(maximin_lhs(10, 2, 4, 5), maximin_lhs(10, 2, 4, 5));
+    }
+
+    #[test]
+    fn the_design_is_fixed_by_its_seed_and_changes_with_it() {
+        // A fixed seed gives the same points (the run database keys on them), another seed
+        // other points, all inside the unit cube.
+        let a = maximin_lhs(10, 2, 4, 5);
+        assert_eq!(a, maximin_lhs(10, 2, 4, 5));
+        assert_ne!(a, maximin_lhs(10, 2, 5, 5));
+        assert!(a.iter().flatten().all(|&v| (0.0..=1.0).contains(&v)));
     }
 }

@@ -347,6 +347,8 @@ pub fn run_campaign_with(
         fatigue_data_scatter: two.as_ref().map(|t| t.scatter),
         dem_evaluations,
         dem_evaluations_reused: db.reused_runs(),
+        sensitivity_runs: 0,
+        sensitivity_wall_s: 0.0,
         surrogate_q2: q2,
         dem_wall_s: db.used_wall_s(),
         wall_s: start.elapsed().as_secs_f64(),

@@ -128,8 +128,13 @@ pub struct CalibrationSummary {
     pub sn_static_failures: Vec<crate::scene::lab_data::SnPoint>,
     /// Test-to-test scatter of the fatigue data at equal stress ratios (stage 2's noise).
     pub fatigue_data_scatter: Option<scatter::FatigueScatter>,
-    /// DEM runs of the whole campaign (including ones reused from the run database).
+    /// DEM runs of the whole campaign (including ones reused from the run database, and the
+    /// sensitivity study's runs).
     pub dem_evaluations: usize,
+    /// Of those, the runs of the sensitivity study at the calibrated point (0 if none ran).
+    pub sensitivity_runs: usize,
+    /// Wall time of that study (s), included in `wall_s`.
+    pub sensitivity_wall_s: f64,
     /// Of those, runs found in the run database instead of being run again.
     pub dem_evaluations_reused: usize,
     /// Q² by stage.
@@ -138,7 +143,7 @@ pub struct CalibrationSummary {
     /// the run database, as they were when each ran (a rerun that reuses them keeps the
     /// original cost here).
     pub dem_wall_s: f64,
-    /// Wall time of this invocation (s).
+    /// Wall time of this invocation (s), the sensitivity study's included.
     pub wall_s: f64,
     /// Threads.
     pub threads: usize,

@@ -6,7 +6,7 @@ use crate::error::{Error, InputError};
 use crate::scene::{Scene, validate_file};
 
 /// Most worker threads a command accepts (0 = all cores).
-pub const MAX_THREADS: usize = 1024;
+pub use crate::scene::MAX_THREADS;
 
 /// An input error about a command-line argument.
 pub fn bad(arg: &str, value: impl std::fmt::Display, allowed: &str) -> Error {
@@ -50,11 +50,29 @@ pub fn number(arg: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), 
     Ok(())
 }
 
-/// Stress ratios P_max / P_ult, each in (0, 1.2].
+/// Most stress ratios a command accepts.
+pub const MAX_STRESS_RATIOS: usize = 64;
+
+/// Stress ratios P_max / P_ult: each in (0, 1.2], no two the same, at most
+/// [`MAX_STRESS_RATIOS`].
 pub fn stress_ratios(arg: &str, ratios: &[f64]) -> Result<(), Error> {
-    for &sr in ratios {
+    if ratios.len() > MAX_STRESS_RATIOS {
+        return Err(bad(
+            arg,
+            format!("{} values", ratios.len()),
+            &format!("at most {MAX_STRESS_RATIOS} stress ratios"),
+        ));
+    }
+    for (k, &sr) in ratios.iter().enumerate() {
         if !(sr.is_finite() && sr > 0.0 && sr <= 1.2) {
             return Err(bad(arg, sr, "each stress ratio in (0, 1.2]"));
+        }
+        if ratios[..k].contains(&sr) {
+            return Err(bad(
+                arg,
+                sr,
+                "each stress ratio once (this one is given twice)",
+            ));
         }
     }
     Ok(())
@@ -92,5 +110,7 @@ mod tests {
         assert!(threads("--threads", 0).is_ok());
         assert!(stress_ratios("--stress-ratios", &[0.8, 1.3]).is_err());
         assert!(stress_ratios("--stress-ratios", &[0.8, 1.2]).is_ok());
+        assert!(stress_ratios("--stress-ratios", &[0.8, 0.8]).is_err());
+        assert!(stress_ratios("--stress-ratios", &[0.5; 65]).is_err());
     }
 }

@@ -50,9 +50,13 @@ pub struct BenchArgs {
     /// Bond rule of `--disc-file`.
     #[arg(long, default_value_t = 1.05)]
     pub bond_factor: f64,
-    /// Also write the table as CSV to this file.
+    /// Also write the table as CSV to this file (an existing file is replaced only if it is
+    /// a table this benchmark wrote, or with `--overwrite`).
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Replace a `--csv` file that cemdem did not write.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Step with the fatigue extension of the bond law (seed-paper Paris parameters), as a
     /// cyclic test does, instead of the plain damage–plasticity law of a monotonic test
     #[arg(long)]
@@ -117,6 +121,17 @@ pub fn execute(a: &BenchArgs) -> Result<(), Error> {
     }
     args::number("--bond-factor", a.bond_factor, 1.0, 2.0, true)?;
     let scene = Scene::load(&a.scene)?;
+    if let Some(f) = &a.disc_file {
+        peer_discs(f, a.bond_factor)?;
+    }
+    if let Some(path) = &a.csv
+        && !a.child
+    {
+        // A table this benchmark wrote starts with one of its two headers.
+        crate::output::folder::check_file(path, a.overwrite, &|t: &str| {
+            t.starts_with("threads,discs,bonds,") || t.starts_with("discs,bonds,unknowns,")
+        })?;
+    }
     if a.child && a.quasi_static {
         let target = a.discs.first().copied();
         let case = super::with_threads(1, || {
@@ -491,17 +506,21 @@ fn read_discs(path: &Path) -> Result<Discs, Error> {
     if x.is_empty() {
         return Err(bad(None, "no discs".into(), "at least one `x y r` line").into());
     }
+    let most = crate::scene::MAX_DISCS as usize;
+    if x.len() > most {
+        return Err(bad(
+            None,
+            format!("{} discs", x.len()),
+            &format!("at most {most} discs"),
+        )
+        .into());
+    }
     Ok((x, y, r))
 }
 
-/// The discs of a peer-benchmark file, bonded by the peer's rule, in the peer's rig, with the
-/// scene's material (the cost of a step does not depend on the parameter values).
-fn peer_beam<L: BondLaw>(
-    scene: &Scene,
-    path: &Path,
-    factor: f64,
-    law: L,
-) -> Result<Solver<L>, Error> {
+/// The discs of a peer-benchmark file in a spatial order, and the pairs the peer's rule bonds
+/// (centre distance below `factor` × (r1 + r2)); refused when no pair is bonded.
+fn peer_discs(path: &Path, factor: f64) -> Result<(Discs, Vec<(u32, u32)>), Error> {
     let (x, y, r) = read_discs(path)?;
     let r_max = r.iter().cloned().fold(0.0, f64::max);
     let (x, y, r) = spatial_order(&x, &y, &r, 4.0 * r_max);
@@ -512,6 +531,32 @@ fn peer_beam<L: BondLaw>(
             (x[j] - x[i]).hypot(y[j] - y[i]) < factor * (r[i] + r[j])
         })
         .collect();
+    if pairs.is_empty() {
+        return Err(InputError {
+            file: path.display().to_string(),
+            line: None,
+            field: "x y r".into(),
+            value: format!(
+                "{} discs, no two within --bond-factor {factor} × (r1 + r2)",
+                x.len()
+            ),
+            allowed: "discs of a beam, at least two of them bonded (the benchmark times bonds)"
+                .into(),
+        }
+        .into());
+    }
+    Ok(((x, y, r), pairs))
+}
+
+/// The discs of a peer-benchmark file, bonded by the peer's rule, in the peer's rig, with the
+/// scene's material (the cost of a step does not depend on the parameter values).
+fn peer_beam<L: BondLaw>(
+    scene: &Scene,
+    path: &Path,
+    factor: f64,
+    law: L,
+) -> Result<Solver<L>, Error> {
+    let ((x, y, r), pairs) = peer_discs(path, factor)?;
     let f = &scene.file;
     let thickness = f.specimen.thickness_mm * 1e-3;
     let particles = Particles::from_discs(&x, &y, &r, 2500.0, thickness);

@@ -32,6 +32,11 @@ pub struct CalibrateArgs {
     /// rerun.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Continue an interrupted calibration (the run database must exist).
     #[arg(long)]
     pub resume: bool,
@@ -254,10 +259,16 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
         targets: (a.target, a.fatigue_target),
     };
     let out = a.out.clone();
+    // Every argument is checked before the output folder is made.
+    a.backend.options()?;
+    crate::lab::preflight(&campaign.monotonic_scene)?;
+    if let Some(f) = &campaign.fatigue {
+        crate::lab::preflight(&f.scene)?;
+    }
+    crate::output::folder::claim(&out, a.overwrite)?;
     let db = RunDatabase::open(&out, a.fresh)?;
     let slurm = SlurmPoints { a };
     let executor: Option<&dyn PointExecutor> = if a.backend.slurm() {
-        a.backend.options()?;
         Some(&slurm)
     } else {
         None
@@ -313,6 +324,12 @@ pub fn execute(a: &CalibrateArgs) -> Result<(), Error> {
             "calibrated {}: {} DEM runs ({} reused from the run database), {:.1} s",
             s.campaign, s.dem_evaluations, s.dem_evaluations_reused, s.wall_s
         );
+        if s.sensitivity_runs > 0 {
+            println!(
+                "  of which the sensitivity study: {} DEM runs, {:.1} s",
+                s.sensitivity_runs, s.sensitivity_wall_s
+            );
+        }
         for st in std::iter::once(&s.monotonic).chain(s.fatigue.as_ref()) {
             for p in &st.parameters {
                 println!(

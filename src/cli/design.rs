@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::design::austroads::read_reliability_factors;
+use crate::design::austroads::{default_reliability_factors, read_reliability_factors};
 use crate::design::{load_inputs, table};
 use crate::error::Error;
 
@@ -19,19 +19,29 @@ pub struct DesignArgs {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Material name for the table.
     #[arg(long, default_value = "cemented material")]
     pub material: String,
-    /// Reliability-factor table (`project_reliability_pct,rf`).
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/data/austroads/reliability_factors.csv"))]
-    pub reliability_factors: PathBuf,
+    /// Reliability-factor table (`project_reliability_pct,rf`); default: the table built
+    /// into cemdem (`data/austroads/reliability_factors.csv`).
+    #[arg(long)]
+    pub reliability_factors: Option<PathBuf>,
 }
 
 /// Executes `cemdem design`.
 pub fn execute(a: &DesignArgs) -> Result<(), Error> {
-    let rf = read_reliability_factors(&a.reliability_factors)?;
+    let rf = match &a.reliability_factors {
+        Some(p) => read_reliability_factors(p)?,
+        None => default_reliability_factors()?,
+    };
     let inputs = load_inputs(&a.inputs)?;
     let t = table::build(&a.material, &inputs, &rf);
+    crate::output::folder::claim(&a.out, a.overwrite)?;
     let files = crate::output::design::write_design_table(&t, &a.out)?;
     for r in &t.rows {
         println!(
@@ -53,6 +63,9 @@ pub struct ReportArgs {
     /// Page title.
     #[arg(long)]
     pub title: Option<String>,
+    /// Replace an `index.html` in the folder that cemdem did not write.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// Executes `cemdem report`.
@@ -67,6 +80,12 @@ pub fn execute_report(a: &ReportArgs) -> Result<(), Error> {
         }
         .into());
     }
+    // An index.html cemdem did not write is the user's: replaced only when told to.
+    crate::output::folder::check_file(
+        &a.dir.join("index.html"),
+        a.overwrite,
+        &crate::output::bundle::is_our_index,
+    )?;
     let title = a
         .title
         .clone()

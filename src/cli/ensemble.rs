@@ -29,6 +29,11 @@ pub struct EnsembleArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Worker threads (0 = all cores); members run one per task.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -69,6 +74,12 @@ pub fn execute(a: &EnsembleArgs) -> Result<(), Error> {
         samples: a.samples,
         stress_ratios: a.stress_ratios.clone(),
     };
+    if a.backend.task.is_none() {
+        a.backend.options()?;
+        // The scene's limits that depend on its beam, on the base packing.
+        crate::lab::preflight(&spec.scene)?;
+    }
+    crate::output::folder::claim(&a.out, a.overwrite)?;
     let store = MemberFiles::create(&a.out)?;
     if let Some(task) = a.backend.task {
         a.backend.check_fault(task)?;
@@ -172,6 +183,7 @@ fn finish(
     members: &[Member],
     start: Instant,
 ) -> Result<(), Error> {
+    ensemble::require_results(members, &a.out.join("members"))?;
     let mut summary = summarise(
         members,
         &a.scene.display().to_string(),

@@ -16,9 +16,15 @@ use crate::scene::TestSection;
 pub struct RunArgs {
     /// Scene file (TOML).
     pub scene: PathBuf,
-    /// Output directory (replaced if it exists; written only when the run completes).
+    /// Output directory: written whole when the run completes; in a folder an earlier run
+    /// wrote, the files of that run are replaced.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Override the packing seed.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -46,6 +52,7 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
         scene = scene.with_preset(p);
     }
     let threads = a.threads.unwrap_or(scene.file.numerics.threads);
+    crate::output::folder::check_staged(&a.out, a.overwrite)?;
     let bar = if a.quiet {
         ProgressBar::hidden()
     } else {
@@ -67,8 +74,8 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
             run_cyclic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
         })??;
         bar.finish_and_clear();
+        crate::output::folder::adopt(&a.out, a.overwrite)?;
         write_cyclic_outputs(&run, &scene, &a.out)?;
-        crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
         let s = &run.summary;
         println!(
             "{}: N_f = {:.0} ({:?}) at SR {:.2}, P_max {:.1} N; initial modulus {:.0} MPa; {} solved cycles, \
@@ -98,8 +105,8 @@ pub fn execute(a: &RunArgs) -> Result<(), Error> {
         run_monotonic_scene(&scene, &mut |f| bar.set_position((f * 1000.0) as u64))
     })??;
     bar.finish_and_clear();
+    crate::output::folder::adopt(&a.out, a.overwrite)?;
     write_monotonic_outputs(&run, &scene, &a.out)?;
-    crate::output::bundle::write_index(&a.out, &format!("cemdem run — {}", a.scene.display()))?;
     let s = &run.summary;
     println!(
         "{}: flexural strength {:.4} MPa, modulus {:.0} MPa, strain at peak {:.1} µε; \

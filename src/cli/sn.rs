@@ -31,6 +31,11 @@ pub struct SnArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -50,6 +55,11 @@ pub fn execute(a: &SnArgs) -> Result<(), Error> {
     let scene = super::load_cyclic(&a.scene, "`cemdem sn`")?;
     let text = std::fs::read_to_string(&a.scene).unwrap_or_default();
     let key = scene_key(&text);
+    if a.backend.task.is_none() {
+        a.backend.options()?;
+        crate::lab::preflight(&scene)?;
+    }
+    crate::output::folder::claim(&a.out, a.overwrite)?;
     let store = SnPointFiles::create(&a.out)?;
     if let Some(task) = a.backend.task {
         a.backend.check_fault(task)?;

@@ -49,6 +49,11 @@ pub struct StudyArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Jump tolerances to compare with the ΔN = 1 reference.
     #[arg(long, value_delimiter = ',', default_value = "0.1,0.05,0.02,0.01")]
     pub tolerances: Vec<f64>,
@@ -91,7 +96,14 @@ fn scene_text(a: &StudyArgs) -> String {
 /// The cycle-jump study.
 fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
     let scene = super::load_cyclic(&a.scene, "the cycle-jump study")?;
-    for &tol in &a.tolerances {
+    for (k, &tol) in a.tolerances.iter().enumerate() {
+        if a.tolerances[..k].contains(&tol) {
+            return Err(args::bad(
+                "--tolerances",
+                tol,
+                "each tolerance once (this one is given twice)",
+            ));
+        }
         let mut sc = scene.clone();
         if let TestSection::Cyclic(t) = &mut sc.file.test {
             t.jump_damage = tol;
@@ -105,7 +117,17 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
             ));
         }
     }
+    if a.tolerances.len() > 64 {
+        return Err(args::bad(
+            "--tolerances",
+            format!("{} values", a.tolerances.len()),
+            "at most 64 tolerances",
+        ));
+    }
+    crate::lab::preflight(&scene)?;
     let cache = ReferenceCache::cycle_jump(&a.out, &scene_text(a));
+    crate::output::folder::check_staged(&a.out, a.overwrite)?;
+    cache.check(a.overwrite)?;
     let study = super::with_threads(a.threads, || {
         let reference = match cache.load_jump_reference() {
             Some(r) => {
@@ -137,6 +159,7 @@ fn cycle_jump(a: &StudyArgs) -> Result<(), Error> {
             )
         })
     })??;
+    crate::output::folder::adopt(&a.out, a.overwrite)?;
     write_cycle_jump_study(&study, &a.scene.display().to_string(), &a.out)
 }
 
@@ -153,7 +176,10 @@ fn sensitivity(a: &StudyArgs) -> Result<(), Error> {
         }
         .into());
     }
+    crate::lab::preflight(&scene)?;
+    crate::output::folder::check_staged(&a.out, a.overwrite)?;
     let study = super::with_threads(a.threads, || sensitivity_told(&scene, a.samples))??;
+    crate::output::folder::adopt(&a.out, a.overwrite)?;
     crate::output::study::write_sensitivity(&study, &a.scene.display().to_string(), &a.out)
 }
 
@@ -187,8 +213,8 @@ pub(super) fn sensitivity_told(
 /// loader's rules accept once the setting is applied.
 fn check_setting(knob: MonotonicKnob, scene: &Scene, arg: &str, v: f64) -> Result<(), Error> {
     match knob {
-        // Beyond twice the estimated critical step the leapfrog scheme diverges.
-        MonotonicKnob::TimeStep => args::number(arg, v, 0.0, 2.0, true)?,
+        // Beyond the estimated critical step the leapfrog scheme may diverge.
+        MonotonicKnob::TimeStep => args::number(arg, v, 0.0, 1.0, true)?,
         MonotonicKnob::LoadingRate => args::number(arg, v, 0.0, 100.0, true)?,
         MonotonicKnob::StressScale | MonotonicKnob::StressScaleFixedSpeed => {
             args::number(arg, v, 1e-3, 1e3, true)?
@@ -196,7 +222,17 @@ fn check_setting(knob: MonotonicKnob, scene: &Scene, arg: &str, v: f64) -> Resul
         _ if !v.is_finite() => return Err(args::bad(arg, v, "a finite number")),
         _ => {}
     }
-    args::scene_rules(arg, v, &knob.apply(scene, v))
+    let scene = knob.apply(scene, v);
+    args::scene_rules(arg, v, &scene)?;
+    // The limits that depend on the beam (records, step budget) at this setting.
+    crate::lab::preflight(&scene).map_err(|e| match e {
+        Error::Input(e) => args::bad(
+            arg,
+            v,
+            &format!("it makes {} = {}, which {}", e.field, e.value, e.allowed),
+        ),
+        e => e,
+    })
 }
 
 /// A monotonic study.
@@ -212,13 +248,29 @@ fn monotonic(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
         }
         .into());
     }
+    // The scene's own limits first (an error names the scene's field), then each setting's.
+    crate::lab::preflight(&scene)?;
     let (default_settings, default_ref) = knob.defaults();
     let settings = if a.settings.is_empty() {
         default_settings
     } else {
         a.settings.clone()
     };
-    for &v in &settings {
+    if settings.len() > 64 {
+        return Err(args::bad(
+            "--settings",
+            format!("{} values", settings.len()),
+            "at most 64 settings",
+        ));
+    }
+    for (k, &v) in settings.iter().enumerate() {
+        if settings[..k].contains(&v) {
+            return Err(args::bad(
+                "--settings",
+                v,
+                "each setting once (this one is given twice)",
+            ));
+        }
         check_setting(knob, &scene, "--settings", v)?;
     }
     if let Some(r) = a.reference {
@@ -226,6 +278,8 @@ fn monotonic(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
     }
     let reference = a.reference.unwrap_or(default_ref);
     let cache = ReferenceCache::monotonic(&a.out, knob, reference, a.samples, &scene_text(a));
+    crate::output::folder::check_staged(&a.out, a.overwrite)?;
+    cache.check(a.overwrite)?;
     let name = knob.setting_name();
     let warn = |o: &crate::study::Outcome| {
         for e in &o.left_out {
@@ -262,5 +316,6 @@ fn monotonic(a: &StudyArgs, knob: MonotonicKnob) -> Result<(), Error> {
             )
         })
     })??;
+    crate::output::folder::adopt(&a.out, a.overwrite)?;
     write_monotonic_study(&study, &a.scene.display().to_string(), &a.out)
 }

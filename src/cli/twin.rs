@@ -24,6 +24,11 @@ pub struct TwinArgs {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+    /// Let cemdem write into an existing folder it did not write: files of the names it
+    /// writes are replaced, nothing else in the folder is touched. The working directory,
+    /// its ancestors, the home directory and a filesystem root stay refused.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Scene fields to set first, `field=value` (scene-file units), e.g.
     /// `contact_modulus_gpa=2.0`.
     #[arg(long = "set", value_delimiter = ',')]
@@ -40,11 +45,30 @@ pub struct TwinArgs {
     pub threads: usize,
 }
 
+/// Most packing seeds a twin accepts.
+pub const MAX_SEEDS: usize = 1000;
+
 /// Executes `cemdem twin`.
 pub fn execute(a: &TwinArgs) -> Result<(), Error> {
     super::args::number("--noise", a.noise, 0.0, 0.5, false)?;
     args::threads("--threads", a.threads)?;
     args::stress_ratios("--stress-ratios", &a.stress_ratios)?;
+    if a.seeds.len() > MAX_SEEDS {
+        return Err(bad(
+            "--seeds",
+            format!("{} values", a.seeds.len()),
+            &format!("at most {MAX_SEEDS} packing seeds"),
+        ));
+    }
+    for (k, s) in a.seeds.iter().enumerate() {
+        if a.seeds[..k].contains(s) {
+            return Err(bad(
+                "--seeds",
+                s,
+                "each packing seed once (this one is given twice)",
+            ));
+        }
+    }
     let mut scene = Scene::load(&a.scene)?;
     for s in &a.sets {
         let (k, v) = s
@@ -73,6 +97,21 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
     }
     crate::scene::material_params(&scene.file.material)
         .map_err(|why| bad("--set", a.sets.join(","), &why))?;
+    // The beam's limits at the values set: a refusal names `--set` when they caused it.
+    crate::lab::preflight(&scene).map_err(|e| match e {
+        Error::Input(e) if !a.sets.is_empty() => bad(
+            "--set",
+            a.sets.join(","),
+            &format!(
+                "with it {} = {} (line {}), which {}",
+                e.field,
+                e.value,
+                e.line.map_or("?".into(), |l| l.to_string()),
+                e.allowed
+            ),
+        ),
+        e => e,
+    })?;
     scene.file.outputs.cracks_svg = false;
     scene.file.outputs.report_svg = false;
     let cmd = format!(
@@ -113,6 +152,7 @@ pub fn execute(a: &TwinArgs) -> Result<(), Error> {
         stress_ratios: a.stress_ratios.clone(),
         command: cmd,
         out: a.out.clone(),
+        overwrite: a.overwrite,
         noise: a.noise,
     };
     super::with_threads(a.threads, || {

@@ -45,8 +45,20 @@ pub struct Reliability {
 /// Reads the reliability-factor table (`project_reliability_pct,rf`, `#` comments), with the
 /// lab-data reader's checks and error messages.
 pub fn read_reliability_factors(path: &Path) -> Result<Vec<Reliability>, InputError> {
+    reliability_factors(Table::read(path)?)
+}
+
+/// The reliability-factor table that ships with cemdem (`data/austroads/reliability_factors.csv`,
+/// built into the program so that it needs no file beside it).
+pub fn default_reliability_factors() -> Result<Vec<Reliability>, InputError> {
+    reliability_factors(Table::parse(
+        include_str!("../../data/austroads/reliability_factors.csv"),
+        "data/austroads/reliability_factors.csv (built in)",
+    )?)
+}
+
+fn reliability_factors(t: Table) -> Result<Vec<Reliability>, InputError> {
     const COLS: &str = "project_reliability_pct,rf";
-    let t = Table::read(path)?;
     let pct = t.numbers("project_reliability_pct", COLS)?;
     let rf = t.numbers("rf", COLS)?;
     for (k, (&p, &r)) in pct.iter().zip(&rf).enumerate() {

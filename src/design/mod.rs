@@ -112,6 +112,13 @@ fn load_ensemble(d: &Path, inputs: &mut Inputs) -> Result<()> {
         let o = &g["outputs"];
         let strength = &o["flexural_strength_mpa"];
         let n = strength["n"].as_u64().unwrap_or(0) as usize;
+        let finite = |v: &serde_json::Value| v.as_f64().is_some_and(f64::is_finite);
+        if n == 0 || !finite(&strength["mean"]) || !finite(&o["flexural_modulus_mpa"]["mean"]) {
+            return Err(bad(
+                d,
+                "an ensemble without strength and modulus statistics (no member succeeded)",
+            ));
+        }
         inputs.monotonic.get_or_insert(Monotonic {
             strength_mean_mpa: strength["mean"].as_f64().unwrap_or(f64::NAN),
             strength_sd_mpa: strength["std_dev"].as_f64(),

@@ -15,7 +15,8 @@ const Z10: f64 = 1.281_551_565_5;
 pub struct Row {
     /// What it is.
     pub quantity: String,
-    /// Its value (NaN when not available).
+    /// Its value (NaN when not available: `n/a` in the Markdown and HTML tables, an empty
+    /// cell in the CSV, `null` in the JSON).
     pub value: f64,
     /// Unit.
     pub unit: String,
@@ -226,10 +227,15 @@ pub fn render(t: &DesignTable) -> Result<Vec<(&'static str, String)>> {
             r.unit,
             r.source
         ));
+        // A value that is not available is an empty cell.
         csv.push_str(&format!(
             "\"{}\",{},\"{}\",\"{}\"\n",
             r.quantity,
-            r.value,
+            if r.value.is_finite() {
+                r.value.to_string()
+            } else {
+                String::new()
+            },
             r.unit,
             r.source.replace('"', "'")
         ));
@@ -279,4 +285,50 @@ pub fn render(t: &DesignTable) -> Result<Vec<(&'static str, String)>> {
         ("design.html", html),
         ("design.json", serde_json::to_string_pretty(t)?),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_value_is_an_empty_cell_and_n_a_never_nan() {
+        let t = DesignTable {
+            material: "m".into(),
+            rows: vec![
+                Row {
+                    quantity: "flexural strength, mean".into(),
+                    value: f64::NAN,
+                    unit: "MPa".into(),
+                    source: "s".into(),
+                },
+                Row {
+                    quantity: "flexural modulus, mean".into(),
+                    value: 9000.0,
+                    unit: "MPa".into(),
+                    source: "s".into(),
+                },
+            ],
+            allowable: Vec::new(),
+            notes: Vec::new(),
+        };
+        let files = render(&t).unwrap();
+        for (name, text) in &files {
+            assert!(
+                !text.contains("NaN") && !text.contains("nan,"),
+                "{name}: {text}"
+            );
+        }
+        let csv = &files.iter().find(|(n, _)| *n == "design.csv").unwrap().1;
+        assert!(
+            csv.contains("\"flexural strength, mean\",,\"MPa\""),
+            "{csv}"
+        );
+        assert!(
+            csv.contains("\"flexural modulus, mean\",9000,\"MPa\""),
+            "{csv}"
+        );
+        let md = &files.iter().find(|(n, _)| *n == "design.md").unwrap().1;
+        assert!(md.contains("| flexural strength, mean | n/a |"), "{md}");
+    }
 }

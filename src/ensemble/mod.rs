@@ -52,6 +52,29 @@ pub struct Member {
     pub scene_key: u64,
 }
 
+/// `Ok` if at least one member produced a result; otherwise the error a command reports (it
+/// has no statistics to give), naming the first member's failure and where the member
+/// files are.
+pub fn require_results(
+    members: &[Member],
+    member_files: &std::path::Path,
+) -> crate::error::Result<()> {
+    match members.iter().find_map(|m| m.error.as_ref()) {
+        Some(first) if members.iter().all(|m| m.error.is_some()) => {
+            Err(crate::error::Error::Failed(format!(
+                "every one of the {} member runs failed, so there are no statistics (the \
+                 member files in {} say why each failed); the first: {first}",
+                members.len(),
+                member_files.display()
+            )))
+        }
+        _ if members.is_empty() => Err(crate::error::Error::Failed(
+            "the ensemble has no member runs".into(),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// What an ensemble runs.
 #[derive(Debug, Clone)]
 pub struct EnsembleSpec {
@@ -273,4 +296,41 @@ pub fn members_csv(members: &[Member]) -> String {
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn member(index: usize, error: Option<&str>) -> Member {
+        Member {
+            index,
+            seed: member_seed(1, index),
+            stress_ratio: None,
+            values: if error.is_none() {
+                BTreeMap::from([("flexural_strength_mpa".to_string(), 0.07)])
+            } else {
+                BTreeMap::new()
+            },
+            degradation: Vec::new(),
+            wall_s: 0.1,
+            error: error.map(str::to_string),
+            scene_key: 0,
+        }
+    }
+
+    #[test]
+    fn an_ensemble_whose_every_member_failed_has_no_result() {
+        let dir = std::path::Path::new("out/members");
+        let failed = [member(0, Some("energy_blow_up: a")), member(1, Some("b"))];
+        let e = require_results(&failed, dir).unwrap_err();
+        assert!(!e.is_input());
+        assert!(
+            e.to_string().contains("every one of the 2")
+                && e.to_string().contains("energy_blow_up")
+        );
+        assert!(require_results(&[], dir).is_err());
+        let one_ok = [member(0, Some("a")), member(1, None)];
+        assert!(require_results(&one_ok, dir).is_ok());
+    }
 }

@@ -552,6 +552,16 @@ pub fn run_cyclic(
                 continue;
             }
         }
+        if !(modulus.is_finite() && d_max.is_finite() && p_peak.is_finite()) {
+            return Err(Error::sim(
+                SimFailure::NonFiniteResult,
+                format!(
+                    "cycle {}: modulus {modulus}, deflection {d_max} m, peak load {p_peak} N \
+                     (a load or a beam the measurement cannot resolve)",
+                    n + 1.0
+                ),
+            ));
+        }
         if explicit == prog.warmup_cycles.max(1) {
             e_init = modulus;
         }

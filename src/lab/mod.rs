@@ -11,6 +11,7 @@ pub mod jump;
 pub mod monotonic;
 pub mod picture;
 pub mod pipeline;
+pub mod preflight;
 pub mod reduction;
 pub mod snapshot;
 pub mod stages;
@@ -32,6 +33,7 @@ pub use pipeline::{
     CyclicRun, MonotonicRun, cyclic_static_settings, run_cyclic_scene, run_cyclic_scene_with,
     run_grid, run_monotonic_scene, run_sn, ultimate_load,
 };
+pub use preflight::preflight;
 pub use reduction::BeamDims;
 pub use snapshot::Snapshot;
 pub use stages::{CrackRecord, CrackState, FatigueBehaviour, StageFit};

@@ -198,7 +198,7 @@ pub fn run_monotonic<L: BondLaw>(
         deflection: 0.0,
         load: 0.0,
     });
-    let rising = &curve[..=peak_index.min(curve.len().saturating_sub(1))];
+    let rising = curve.get(..=peak_index).unwrap_or(&curve[..]);
     let defl: Vec<f64> = rising.iter().map(|c| c.deflection).collect();
     let loads: Vec<f64> = rising.iter().map(|c| c.load).collect();
     let Some(k) = chord_stiffness(&defl, &loads, 0.1 * peak_load, 0.4 * peak_load) else {
@@ -213,10 +213,20 @@ pub fn run_monotonic<L: BondLaw>(
             ),
         ));
     };
+    let (strength, modulus) = (
+        dims.flexural_stress(peak_load),
+        dims.flexural_modulus(k, 1.0),
+    );
+    if !(strength.is_finite() && modulus.is_finite() && strength > 0.0) {
+        return Err(Error::sim(
+            SimFailure::NonFiniteResult,
+            format!("flexural strength {strength} Pa, modulus {modulus} Pa"),
+        ));
+    }
     Ok(MonotonicResult {
         peak_load,
-        flexural_strength: dims.flexural_stress(peak_load),
-        flexural_modulus: dims.flexural_modulus(k, 1.0),
+        flexural_strength: strength,
+        flexural_modulus: modulus,
         strain_at_peak: dims.flexural_strain(pk.deflection),
         kinetic_to_strain_at_peak: energy_ratio,
         steps: s.step_count,

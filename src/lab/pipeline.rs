@@ -48,6 +48,7 @@ pub fn run_monotonic_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Resu
         critical_time_step,
         added_mass_fraction,
     } = lab::prepare(scene, law)?;
+    super::preflight::check_beam(scene, solver.numerics.dt, &rig)?;
     let program = lab::monotonic_program(scene);
     if scene.file.numerics.energy_balance {
         solver.energy = Some(Default::default());
@@ -195,6 +196,7 @@ pub fn run_cyclic_scene_with(
         added_mass_fraction,
         ..
     } = lab::prepare(scene, DamagePlasticFatigue { params, fatigue })?;
+    super::preflight::check_beam(scene, solver.numerics.dt, &rig)?;
     // Load / roller-travel stiffness: the monotonic chord if measured, else beam theory
     // with E = 0.35 E0 (what the default packing gives); the servo re-measures it each cycle.
     let guess = chord.unwrap_or_else(|| {
@@ -357,6 +359,7 @@ pub fn ultimate_load(scene: &Scene) -> Result<(f64, f64)> {
         gauges,
         ..
     } = lab::prepare(scene, DamagePlastic { params })?;
+    super::preflight::check_beam(scene, solver.numerics.dt, &rig)?;
     let r = run_monotonic(
         &mut solver,
         &rig,

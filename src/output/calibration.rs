@@ -79,6 +79,10 @@ pub fn write_outputs(run: &CalibrationRun, c: &Campaign, out: &Path) -> Result<V
 /// (`monotonic.sensitivity`) and rewrites `<out>/summary.json`.
 pub fn attach_sensitivity(run: &mut CalibrationRun, out: &Path, study: &Sensitivity) -> Result<()> {
     run.summary.monotonic.sensitivity = Some(serde_json::to_value(study)?);
+    run.summary.sensitivity_runs = study.runs;
+    run.summary.sensitivity_wall_s = study.wall_s;
+    run.summary.dem_evaluations += study.runs;
+    run.summary.wall_s += study.wall_s;
     write_summary(run, out).map(|_| ())
 }
 

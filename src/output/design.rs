@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 use super::bundle::write_index;
 use super::files::write_file_atomic;
 use crate::design::table::{DesignTable, render};
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Writes the table's files and `index.html` into `out`; returns the table files.
 pub fn write_design_table(t: &DesignTable, out: &Path) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    super::folder::claim(out, false)?;
     let mut files = Vec::new();
     for (name, text) in render(t)? {
         let p = out.join(name);

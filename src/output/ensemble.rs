@@ -18,8 +18,10 @@ pub struct MemberFiles {
 }
 
 impl MemberFiles {
-    /// The member folder of `out`, created if missing.
+    /// The member folder of `out`, created if missing (`out` is claimed as an output
+    /// folder first: [`super::folder::claim`]).
     pub fn create(out: &Path) -> Result<Self> {
+        super::folder::claim(out, false)?;
         let dir = out.join("members");
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         Ok(Self { dir })
@@ -62,6 +64,7 @@ pub fn write_ensemble_outputs(
     summary: &EnsembleSummary,
     title: &str,
 ) -> Result<()> {
+    super::folder::claim(out, false)?;
     write_file(&out.join("ensemble.csv"), members_csv(members).as_bytes())?;
     write_json(&out.join("summary.json"), summary)?;
     let column = |name: &str| -> Vec<f64> {

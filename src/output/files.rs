@@ -1,6 +1,4 @@
-//! The writers every output goes through: whole files, atomically replaced files, JSON, and
-//! an output directory that appears only when a run completed (written as `<out>.partial`,
-//! renamed at the end).
+//! The writers every output goes through: whole files, atomically replaced files and JSON.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -42,64 +40,6 @@ pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         f.sync_all().map_err(|e| Error::io(&tmp, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-}
-
-/// An output directory written under a temporary name and moved into place on `commit`;
-/// dropped without commit, it removes itself, so a failed run leaves nothing behind.
-#[derive(Debug)]
-pub struct OutputDir {
-    target: PathBuf,
-    partial: PathBuf,
-    committed: bool,
-}
-
-impl OutputDir {
-    /// Creates `<target>.partial` (replacing a stale one).
-    pub fn create(target: &Path) -> Result<Self> {
-        let mut name = target
-            .file_name()
-            .map(|n| n.to_os_string())
-            .unwrap_or_else(|| "out".into());
-        name.push(".partial");
-        let partial = target.with_file_name(name);
-        if partial.exists() {
-            std::fs::remove_dir_all(&partial).map_err(|e| Error::io(&partial, e))?;
-        }
-        std::fs::create_dir_all(&partial).map_err(|e| Error::io(&partial, e))?;
-        Ok(Self {
-            target: target.to_path_buf(),
-            partial,
-            committed: false,
-        })
-    }
-
-    /// Path of a file inside the (partial) directory.
-    pub fn file(&self, name: &str) -> PathBuf {
-        self.partial.join(name)
-    }
-
-    /// The directory being written (before the commit).
-    pub fn path(&self) -> &Path {
-        &self.partial
-    }
-
-    /// Replaces `target` with the finished directory.
-    pub fn commit(mut self) -> Result<PathBuf> {
-        if self.target.exists() {
-            std::fs::remove_dir_all(&self.target).map_err(|e| Error::io(&self.target, e))?;
-        }
-        std::fs::rename(&self.partial, &self.target).map_err(|e| Error::io(&self.target, e))?;
-        self.committed = true;
-        Ok(self.target.clone())
-    }
-}
-
-impl Drop for OutputDir {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_dir_all(&self.partial);
-        }
-    }
 }
 
 /// Writes a rendered SVG figure.

@@ -6,6 +6,7 @@ pub mod calibration;
 pub mod design;
 pub mod ensemble;
 pub mod files;
+pub mod folder;
 pub mod run;
 pub mod run_database;
 pub mod slurm;
@@ -14,5 +15,6 @@ pub mod study;
 pub mod twin;
 pub mod vtk;
 
-pub use files::{OutputDir, write_file, write_file_atomic, write_json, write_svg};
+pub use files::{write_file, write_file_atomic, write_json, write_svg};
+pub use folder::OutputDir;
 pub use run::{write_cyclic_outputs, write_monotonic_outputs};

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use super::files::{OutputDir, write_file, write_json};
+use super::files::{write_file, write_json};
+use super::folder::OutputDir;
 use crate::error::Result;
 use crate::lab::{BeamDims, BeamPicture, CurvePoint, CyclicRun, MonotonicRun};
 use crate::scene::Scene;
@@ -64,6 +65,7 @@ pub fn write_monotonic_outputs(run: &MonotonicRun, scene: &Scene, out: &Path) ->
             &crate::report::cracks_svg(pic, &title)?,
         )?;
     }
+    dir.write_index(&format!("cemdem run — {}", scene.path.display()))?;
     dir.commit()?;
     Ok(())
 }
@@ -157,6 +159,7 @@ pub fn write_cyclic_outputs(run: &CyclicRun, scene: &Scene, out: &Path) -> Resul
     if let Some(snap) = &run.snapshot {
         super::vtk::write_snapshots(dir.path(), std::slice::from_ref(snap))?;
     }
+    dir.write_index(&format!("cemdem run — {}", scene.path.display()))?;
     dir.commit()?;
     Ok(())
 }

@@ -25,7 +25,7 @@ impl RunDatabase {
     /// Opens (or creates) `dir/evaluations.jsonl`. With `fresh`, an existing file is moved
     /// aside to `evaluations.jsonl.old` first.
     pub fn open(dir: &Path, fresh: bool) -> Result<Self> {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        super::folder::claim(dir, false)?;
         let path = dir.join("evaluations.jsonl");
         if fresh && path.exists() {
             let old = dir.join("evaluations.jsonl.old");

@@ -41,8 +41,10 @@ pub struct SnPointFiles {
 }
 
 impl SnPointFiles {
-    /// The point folder of `out`, created if missing.
+    /// The point folder of `out`, created if missing (`out` is claimed as an output folder
+    /// first: [`super::folder::claim`]).
     pub fn create(out: &Path) -> Result<Self> {
+        super::folder::claim(out, false)?;
         let dir = out.join("points");
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         Ok(Self { dir })
@@ -75,7 +77,7 @@ impl SnPointFiles {
 /// Writes the S–N points of `scene` into `out`, each file replaced atomically; the stored
 /// tests in `points/` (and a cluster run's `slurm/`) stay.
 pub fn write_sn_outputs(points: &[SnPoint], scene: &Scene, out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    super::folder::claim(out, false)?;
     let file = |name: &str| out.join(name);
     let mut csv = String::from("stress_ratio,cycles_to_failure,runout\n");
     for p in points {

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
-use super::bundle::write_index;
-use super::files::{OutputDir, write_file, write_svg};
+use super::files::{write_file, write_svg};
+use super::folder::OutputDir;
 use crate::error::Result;
 use crate::fingerprint::Fingerprint;
 use crate::report::error_svg::{cycle_jump_svg, monotonic_study_svg};
@@ -68,6 +68,15 @@ impl ReferenceCache {
     /// Where the cache is.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Checks that the cache may be written: no file is there, or a cache a study wrote
+    /// (whatever its key), or `overwrite` is given.
+    pub fn check(&self, overwrite: bool) -> Result<()> {
+        super::folder::check_file(&self.path, overwrite, &|text: &str| {
+            serde_json::from_str::<serde_json::Value>(text)
+                .is_ok_and(|v| v.get("key").is_some_and(serde_json::Value::is_string))
+        })
     }
 
     fn load<T: DeserializeOwned>(&self) -> Option<T> {
@@ -160,8 +169,8 @@ pub fn write_monotonic_study(s: &MonotonicStudy, scene: &str, out: &Path) -> Res
         &dir.file("error_vs_runtime.svg"),
         &monotonic_study_svg(s, scene)?,
     )?;
+    dir.write_index("cemdem study — figures")?;
     dir.commit()?;
-    write_index(out, "cemdem study — figures")?;
     Ok(())
 }
 
@@ -195,8 +204,8 @@ pub fn write_cycle_jump_study(s: &CycleJumpStudy, scene: &str, out: &Path) -> Re
         &dir.file("error_vs_runtime.svg"),
         &cycle_jump_svg(s, scene)?,
     )?;
+    dir.write_index("cemdem study — figures")?;
     dir.commit()?;
-    write_index(out, "cemdem study — figures")?;
     Ok(())
 }
 

@@ -25,6 +25,9 @@ pub struct TwinRequest {
     pub command: String,
     /// Output folder.
     pub out: PathBuf,
+    /// Whether the folder may be an existing one cemdem did not write
+    /// ([`super::folder::check`]).
+    pub overwrite: bool,
     /// Monotonic curves: relative sd of the multiplicative Gaussian noise on each stress
     /// value (0: none); the generator is seeded by the packing seed.
     pub noise: f64,
@@ -36,7 +39,15 @@ pub struct TwinRequest {
 /// Long because the two data formats (curves; S–N and degradation) with their provenance headers.
 pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Result<()> {
     let cmd = &req.command;
-    std::fs::create_dir_all(&req.out).map_err(|e| crate::error::Error::io(&req.out, e))?;
+    // The folder is made once there is something to write: a twin whose every run fails
+    // leaves none.
+    super::folder::check(&req.out, req.overwrite)?;
+    let all_failed = |n: usize, first: Option<String>| {
+        crate::error::Error::Failed(format!(
+            "every one of the {n} twin runs failed, so no data were written; the first: {}",
+            first.unwrap_or_default()
+        ))
+    };
     let noise = if req.noise > 0.0 {
         format!(
             "stress × (1 + {} N(0, 1)), independent per point, ChaCha8 seeded by the packing seed",
@@ -65,6 +76,13 @@ pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Resul
                     )
                 })
                 .collect();
+            if runs.iter().all(|(_, r)| r.is_err()) {
+                let first = runs
+                    .iter()
+                    .find_map(|(_, r)| r.as_ref().err().map(|e| e.to_string()));
+                return Err(all_failed(runs.len(), first));
+            }
+            super::folder::claim(&req.out, req.overwrite)?;
             for (s, r) in runs {
                 // A packing or run that fails is reported and left out, never hidden.
                 let r = match r {
@@ -119,6 +137,13 @@ pub fn write_twin_data(req: &TwinRequest, report: &mut dyn FnMut(&str)) -> Resul
                 .into());
             }
             let runs = crate::lab::run_grid(&req.scene, &req.stress_ratios, &req.seeds, None, None);
+            if runs.iter().all(|(_, _, r)| r.is_err()) {
+                let first = runs
+                    .iter()
+                    .find_map(|(_, _, r)| r.as_ref().err().map(|e| e.to_string()));
+                return Err(all_failed(runs.len(), first));
+            }
+            super::folder::claim(&req.out, req.overwrite)?;
             let mut sn = head("cyclic four-point bending (S–N)", None);
             sn.push_str("# Columns after the runout flag are not part of the schema: beam = packing seed.\n");
             // A run that fails numerically is reported and left out, never hidden.

@@ -7,7 +7,7 @@
 mod file;
 pub mod lab_data;
 pub mod preset;
-mod text;
+pub mod text;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -18,7 +18,7 @@ pub use file::{
 };
 pub use preset::Preset;
 pub use text::{find_line, toml_error};
-pub use validate::{MAX_DISCS, validate_file};
+pub use validate::{MAX_CYCLES, MAX_DISCS, MAX_THREADS, validate_file};
 
 use crate::error::InputError;
 use crate::solver::CohesiveParams;

@@ -62,6 +62,15 @@ impl Checker<'_> {
     }
 }
 
+/// Most worker threads a scene or command accepts (0 = all cores).
+pub const MAX_THREADS: usize = 1024;
+
+/// Most load cycles a cyclic test may run.
+pub const MAX_CYCLES: f64 = 1e9;
+
+/// Most time steps between two records (the step budget of one test).
+const MAX_STEPS_U64: u64 = 2_000_000_000;
+
 /// Most discs a specimen may have: an upper estimate beyond this (a filler far finer than
 /// the beam) is refused at load rather than left to exhaust memory while packing.
 pub const MAX_DISCS: f64 = 2.0e6;
@@ -232,7 +241,16 @@ fn test(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
             )?;
             c.from(sec, "min_load_ratio", t.min_load_ratio, 0.0, 1.0)?;
             c.open(sec, "period_ms", t.period_ms, 0.0, inf)?;
-            c.open(sec, "max_cycles", t.max_cycles, 0.0, inf)?;
+            // 10⁹ cycles: three decades past the longest fatigue lives the practice tests.
+            c.open(sec, "max_cycles", t.max_cycles, 0.0, MAX_CYCLES + 1.0)?;
+            if t.warmup_cycles > 1000 {
+                return Err(c.err(
+                    sec,
+                    "warmup_cycles",
+                    t.warmup_cycles.to_string(),
+                    "0 to 1000",
+                ));
+            }
             c.from(sec, "jump_damage", t.jump_damage, 0.0, 1.0)?;
             c.from(sec, "max_jump", t.max_jump, 1.0, inf)?;
             c.from(sec, "jump_crossing_slack", t.jump_crossing_slack, 0.0, 10.0)?;
@@ -296,7 +314,23 @@ fn test(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
 fn numerics(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
     let (inf, s) = (f64::INFINITY, &f.specimen);
     let n = &f.numerics;
-    c.open("numerics", "time_step_factor", n.time_step_factor, 0.0, inf)?;
+    // 1: the estimated critical step (an upper estimate of the highest frequency, so the
+    // leapfrog scheme is stable up to it); beyond it the scheme may diverge.
+    c.open(
+        "numerics",
+        "time_step_factor",
+        n.time_step_factor,
+        0.0,
+        1.0 + 1e-12,
+    )?;
+    if n.threads > MAX_THREADS {
+        return Err(c.err(
+            "numerics",
+            "threads",
+            n.threads.to_string(),
+            &format!("0 (all cores) to {MAX_THREADS} worker threads"),
+        ));
+    }
     c.from("numerics", "damping", n.damping, 0.0, 1.0)?;
     c.open("numerics", "density_scale", n.density_scale, 0.0, inf)?;
     c.from(
@@ -306,8 +340,13 @@ fn numerics(c: &Checker, f: &SceneFile) -> Result<(), InputError> {
         0.0,
         s.max_diameter_mm,
     )?;
-    if n.record_every == 0 {
-        return Err(c.err("numerics", "record_every", "0".into(), "must be ≥ 1"));
+    if n.record_every == 0 || n.record_every > MAX_STEPS_U64 {
+        return Err(c.err(
+            "numerics",
+            "record_every",
+            n.record_every.to_string(),
+            &format!("1 to {MAX_STEPS_U64} (and at most a twentieth of the test's steps, checked once the beam is packed)"),
+        ));
     }
     if !(1..=1000).contains(&n.static_increments) {
         return Err(c.err(

@@ -23,8 +23,12 @@ pub fn pairs_within(x: &[f64], y: &[f64], r: &[f64], reach: f64) -> Vec<(u32, u3
         // A diverged state has no meaningful neighbours; the caller's guard reports it.
         return Vec::new();
     }
-    // Cap the grid at about 4 cells per disc, whatever the spread of the discs.
-    let cap = ((xmax - xmin) * (ymax - ymin) / (4.0 * n as f64)).sqrt();
+    // Cap the grid at about 4 cells per disc, whatever the spread of the discs (also when
+    // they lie on one line, with no area between them).
+    let cells = 4.0 * n as f64;
+    let cap = ((xmax - xmin) * (ymax - ymin) / cells)
+        .sqrt()
+        .max((xmax - xmin).max(ymax - ymin) / cells);
     let cell = (2.0 * small_radius + reach).max(cap);
     let nx = (((xmax - xmin) / cell).floor() as usize + 1).max(1);
     let ny = (((ymax - ymin) / cell).floor() as usize + 1).max(1);
@@ -159,5 +163,14 @@ mod tests {
         }
         assert!(!slow.is_empty());
         assert_eq!(fast, slow);
+    }
+
+    #[test]
+    fn discs_on_a_line_far_apart_get_a_small_grid() {
+        // Three nanometre discs on one line a metre apart: without the line cap the cells
+        // would be nanometres wide and the grid 10⁹ cells long.
+        let x = [0.0, 1e-9, 1.0];
+        let (y, r) = ([0.0; 3], [1e-9; 3]);
+        assert_eq!(pairs_within(&x, &y, &r, 1e-10), vec![(0, 1)]);
     }
 }

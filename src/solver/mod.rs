@@ -69,13 +69,37 @@ pub struct Numerics {
     pub bond_bending: bool,
 }
 
-/// Independent tasks of the two parallel passes of a step (see [`Solver::parallel_tasks`]).
+/// Independent tasks of the two parallel passes of a step (see [`Solver::parallel_tasks`]),
+/// and how the pair work of every step so far was shared between the worker threads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ParallelTasks {
     /// Slabs of the less numerous colour: tasks of each half of the pair pass.
     pub pair_tasks: usize,
     /// Disc chunks of the integration pass.
     pub integration_tasks: usize,
+    /// Pairs (bonds and contacts) each rayon worker computed in the explicit steps so far,
+    /// by worker index (modulo [`WORK_SLOTS`]; the last slot also counts work outside a
+    /// pool). What the determinism test reads to know that two threads really shared it.
+    pub pair_work_by_worker: [u64; WORK_SLOTS],
+}
+
+/// Worker slots of [`ParallelTasks::pair_work_by_worker`].
+pub const WORK_SLOTS: usize = 16;
+
+/// Pair work per rayon worker: one relaxed atomic add per slab task (a few per step), off
+/// the per-pair path.
+#[derive(Debug, Default)]
+pub struct WorkTally([std::sync::atomic::AtomicU64; WORK_SLOTS]);
+
+impl WorkTally {
+    fn add(&self, pairs: usize) {
+        let slot = rayon::current_thread_index().map_or(WORK_SLOTS - 1, |t| t % WORK_SLOTS);
+        self.0[slot].fetch_add(pairs as u64, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    fn snapshot(&self) -> [u64; WORK_SLOTS] {
+        std::array::from_fn(|k| self.0[k].load(std::sync::atomic::Ordering::Relaxed))
+    }
 }
 
 /// A bonded disc assembly ready to step, generic over the bond law.
@@ -108,6 +132,8 @@ pub struct Solver<L: BondLaw> {
     ext_fy: Vec<f64>,
     /// Per-chunk energy sums of the integration pass (used when `energy` is tracked).
     chunk_sums: Vec<[f64; 2]>,
+    /// Pair work per worker thread.
+    work: WorkTally,
 }
 
 impl<L: BondLaw> Solver<L> {
@@ -172,6 +198,7 @@ impl<L: BondLaw> Solver<L> {
             energy: None,
             chunk_sums: Vec::new(),
             ext_fy: vec![0.0; n],
+            work: WorkTally::default(),
         }
     }
 
@@ -184,6 +211,7 @@ impl<L: BondLaw> Solver<L> {
         ParallelTasks {
             pair_tasks: self.slabs.len() / 2,
             integration_tasks: integrate::chunks(self.particles.len()),
+            pair_work_by_worker: self.work.snapshot(),
         }
     }
 

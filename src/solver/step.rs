@@ -34,6 +34,7 @@ impl<L: BondLaw> Solver<L> {
             self.slabs = Slabs::build(self.particles.len(), &self.bond_pairs, &self.contacts.pairs);
         }
         let ctx = PairContext {
+            work: &self.work,
             law: &self.law,
             p: &self.particles,
             step,
@@ -112,6 +113,7 @@ impl<L: BondLaw> Solver<L> {
 
 /// Read-only inputs of the pair passes.
 struct PairContext<'a, L> {
+    work: &'a super::WorkTally,
     law: &'a L,
     p: &'a Particles,
     /// Step index, for the crack and break records of bonds.
@@ -202,6 +204,7 @@ impl<L: BondLaw> SlabPass<'_, L> {
         let nb = sl.bonds[s + 1] - sl.bonds[s];
         let nc = sl.contacts[s + 1] - sl.contacts[s];
         let nd = sl.start[(s + 2).min(sl.len())] - sl.start[s];
+        ctx.work.add(nb + nc);
         let (b, e) = (&mut pc.bonds[..nb], &mut pc.extras[..nb]);
         let (cp, csh, csl) = (&pc.cpairs[..nc], &mut pc.cshear[..nc], &mut pc.cslip[..nc]);
         let off = sl.start[s];

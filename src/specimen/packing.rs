@@ -401,7 +401,15 @@ mod tests {
     fn packing_meets_porosity_and_overlap_and_is_seeded() {
         let p = pack(&spec(7)).unwrap();
         assert!((p.porosity - 0.2).abs() < 0.005, "porosity {}", p.porosity);
-        assert!(p.max_overlap_ratio <= 0.01);
+        // Every pair of the discs as placed, measured here, not the packer's own account.
+        let mut worst = 0.0f64;
+        for a in 0..p.x.len() {
+            for b in a + 1..p.x.len() {
+                let d = (p.x[b] - p.x[a]).hypot(p.y[b] - p.y[a]);
+                worst = worst.max((p.r[a] + p.r[b] - d) / p.r[a].min(p.r[b]));
+            }
+        }
+        assert!(worst <= 0.01, "largest overlap {worst}");
         for k in 0..p.x.len() {
             assert!(p.x[k] >= p.r[k] - 1e-12 && p.x[k] <= 0.1 - p.r[k] + 1e-12);
         }

@@ -49,6 +49,10 @@ pub struct Row {
 pub struct Sensitivity {
     /// Packings per setting.
     pub samples: usize,
+    /// DEM runs the study made (settings × packings).
+    pub runs: usize,
+    /// Wall time of the study (s).
+    pub wall_s: f64,
     /// The rows.
     pub rows: Vec<Row>,
     /// Changes the material rules refuse at this scene, with why.
@@ -100,54 +104,44 @@ fn changes() -> Vec<(&'static str, f64, Apply)> {
     v
 }
 
-/// The mean shape of `scene` over `samples` packings (member seeds of its own seed).
-fn mean_shape(scene: &Scene, samples: usize) -> Result<CurveShape> {
-    let base = scene.file.specimen.seed;
-    let shapes: Vec<Result<CurveShape>> = (0..samples)
-        .into_par_iter()
-        .map(|k| {
-            let run =
-                run_monotonic_scene(&scene.clone().with_seed(member_seed(base, k)), &mut |_| {})?;
-            let dims = run.rig.dims();
-            let c = &run.result.curve;
-            let strain: Vec<f64> = c
-                .iter()
-                .map(|p| dims.flexural_strain(p.deflection))
-                .collect();
-            let stress: Vec<f64> = c.iter().map(|p| dims.flexural_stress(p.load)).collect();
-            CurveShape::of(&strain, &stress)
-                .ok_or_else(|| Error::Search("a sensitivity run with no rising branch".into()))
-        })
+/// The curve shape of one run of `scene` at packing `k` of the study.
+fn shape_of(scene: &Scene, k: usize) -> Result<CurveShape> {
+    let seed = member_seed(scene.file.specimen.seed, k);
+    let run = run_monotonic_scene(&scene.clone().with_seed(seed), &mut |_| {})?;
+    let dims = run.rig.dims();
+    let c = &run.result.curve;
+    let strain: Vec<f64> = c
+        .iter()
+        .map(|p| dims.flexural_strain(p.deflection))
         .collect();
-    let shapes = shapes.into_iter().collect::<Result<Vec<_>>>()?;
+    let stress: Vec<f64> = c.iter().map(|p| dims.flexural_stress(p.load)).collect();
+    CurveShape::of(&strain, &stress)
+        .ok_or_else(|| Error::Search("a sensitivity run with no rising branch".into()))
+}
+
+/// The mean of each feature over the packings of one setting.
+fn mean_shape(shapes: &[CurveShape]) -> CurveShape {
     let n = shapes.len().max(1) as f64;
     let mean = |f: fn(&CurveShape) -> f64| shapes.iter().map(f).sum::<f64>() / n;
-    Ok(CurveShape {
+    CurveShape {
         peak: mean(|s| s.peak),
         strain_at_peak: mean(|s| s.strain_at_peak),
         pre_peak_nonlinearity: mean(|s| s.pre_peak_nonlinearity),
         post_peak_slope: mean(|s| s.post_peak_slope),
-    })
+    }
 }
 
-/// Runs the study; `each` is told of every finished row.
+/// Runs the study: every run of every setting in one batch across the worker threads (the
+/// same cost per run as a calibration's search); `each` is told of every row, in order,
+/// once the batch is done.
 pub fn sensitivity(
     scene: &Scene,
     samples: usize,
     each: &mut dyn FnMut(&Row),
 ) -> Result<Sensitivity> {
-    let base = mean_shape(scene, samples)?;
-    let row = |setting: Option<Setting>, shape: CurveShape| Row {
-        setting,
-        peak_change: shape.peak / base.peak - 1.0,
-        strain_at_peak_change: shape.strain_at_peak / base.strain_at_peak - 1.0,
-        nonlinearity_change: shape.pre_peak_nonlinearity - base.pre_peak_nonlinearity,
-        post_peak_slope_change: shape.post_peak_slope - base.post_peak_slope,
-        shape,
-    };
-    let mut rows = vec![row(None, base)];
+    let start = std::time::Instant::now();
+    let mut settings: Vec<(Option<Setting>, Scene)> = vec![(None, scene.clone())];
     let mut left_out = Vec::new();
-    each(&rows[0]);
     for (field, k, apply) in changes() {
         let mut s = scene.clone();
         apply(&mut s.file.material, k);
@@ -157,18 +151,41 @@ pub fn sensitivity(
             format!("× {k}")
         };
         // A change the material rules refuse (e.g. C0 ≤ σt0·tan φ) is left out, not fatal.
-        if let Err(why) = crate::scene::material_params(&s.file.material) {
-            left_out.push((Setting { field, change }, why));
-            continue;
+        match crate::scene::material_params(&s.file.material) {
+            Err(why) => left_out.push((Setting { field, change }, why)),
+            Ok(_) => settings.push((Some(Setting { field, change }), s)),
         }
-        let shape = mean_shape(&s, samples)?;
-        rows.push(row(Some(Setting { field, change }), shape));
-        if let Some(r) = rows.last() {
-            each(r);
-        }
+    }
+    let jobs: Vec<(usize, usize)> = (0..settings.len())
+        .flat_map(|i| (0..samples).map(move |k| (i, k)))
+        .collect();
+    let shapes: Vec<Result<CurveShape>> = jobs
+        .par_iter()
+        .map(|&(i, k)| shape_of(&settings[i].1, k))
+        .collect();
+    let shapes = shapes.into_iter().collect::<Result<Vec<_>>>()?;
+    let means: Vec<CurveShape> = shapes.chunks(samples.max(1)).map(mean_shape).collect();
+    let base = means
+        .first()
+        .copied()
+        .ok_or_else(|| Error::internal("a sensitivity study without the scene's own row"))?;
+    let mut rows = Vec::with_capacity(settings.len());
+    for ((setting, _), shape) in settings.into_iter().zip(means) {
+        let r = Row {
+            setting,
+            peak_change: shape.peak / base.peak - 1.0,
+            strain_at_peak_change: shape.strain_at_peak / base.strain_at_peak - 1.0,
+            nonlinearity_change: shape.pre_peak_nonlinearity - base.pre_peak_nonlinearity,
+            post_peak_slope_change: shape.post_peak_slope - base.post_peak_slope,
+            shape,
+        };
+        each(&r);
+        rows.push(r);
     }
     Ok(Sensitivity {
         samples,
+        runs: jobs.len(),
+        wall_s: start.elapsed().as_secs_f64(),
         rows,
         left_out,
     })
