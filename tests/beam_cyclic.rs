@@ -5,7 +5,7 @@ use std::path::Path;
 use cemdem::error::SimFailure;
 use cemdem::lab::CyclicEnd;
 use cemdem::lab::{CyclicRun, run_cyclic_scene};
-use cemdem::scene::{Scene, SolverChoice, TestSection};
+use cemdem::scene::{Scene, SnapSolver, SolverChoice, TestSection};
 
 fn scene(edit: impl FnOnce(&mut Scene)) -> Scene {
     let mut s = Scene::load(Path::new("tests/data/tiny_cyclic.toml")).expect("scene loads");
@@ -304,19 +304,34 @@ fn quasi_static_cycles_give_the_same_bits_on_one_and_two_threads() {
 }
 
 /// Loaded beyond its strength, the quasi-static beam collapses in its first cycle: the
-/// explicit hold of the load step that has no equilibrium watches the deflection run away,
-/// and the run ends with a verdict, not with `no_static_equilibrium`.
+/// implicit dynamics of the load step that has no equilibrium watch the deflection run away
+/// (with `static_snaps = "explicit"`, the explicit hold does), and the run ends with a
+/// verdict, not with `no_static_equilibrium`.
 #[test]
 fn an_overloaded_quasi_static_beam_collapses_in_its_first_cycle() {
-    let s = scene(|s| {
-        s.file.numerics.solver = SolverChoice::QuasiStatic;
-        test_mut(s).stress_ratio = 1.2;
-    });
-    let r = run(&s);
-    assert_eq!(r.summary.failure_mode, CyclicEnd::Collapse);
-    assert_eq!(r.summary.cycles_to_failure, 1.0);
-    let qs = r.summary.quasi_static.as_ref().expect("a static report");
-    assert!(qs.explicit_holds >= 1 && qs.no_equilibrium.is_some());
+    for snaps in [SnapSolver::Implicit, SnapSolver::Explicit] {
+        let s = scene(|s| {
+            s.file.numerics.solver = SolverChoice::QuasiStatic;
+            s.file.numerics.static_snaps = snaps;
+            test_mut(s).stress_ratio = 1.2;
+        });
+        let r = run(&s);
+        assert_eq!(r.summary.failure_mode, CyclicEnd::Collapse, "{snaps:?}");
+        assert_eq!(r.summary.cycles_to_failure, 1.0, "{snaps:?}");
+        let qs = r.summary.quasi_static.as_ref().expect("a static report");
+        assert!(
+            qs.no_equilibrium.is_some() && qs.handover.is_none(),
+            "{snaps:?}"
+        );
+        match snaps {
+            SnapSolver::Implicit => assert!(
+                qs.stats.dynamic_failures >= 1 && qs.explicit_holds == 0,
+                "{:?}",
+                qs.stats
+            ),
+            SnapSolver::Explicit => assert!(qs.explicit_holds >= 1 && qs.stats.dynamic_steps == 0),
+        }
+    }
 }
 
 #[test]
@@ -469,14 +484,15 @@ fn a_static_solver_that_never_converges_hands_the_whole_test_to_the_explicit_dri
     assert_eq!(ex.result.end, qs.result.end);
 }
 
-/// A quick beam run on towards its collapse (modulus criterion 0.05) in which a load step of
-/// cycle 1932 has no static equilibrium the solver or its explicit hold can reach, with the
-/// deflection 3.2× the first cycle's: the cycles from there on are explicit, and the test
-/// ends with a verdict (measured: collapse at 1959 after a drop of the modulus ratio from
-/// 0.53 to 0.31 through the snap).
+/// A quick beam run on towards its collapse (modulus criterion 0.05). With the explicit hold
+/// alone (`static_snaps = "explicit"`), a load step of cycle 1932 has no static equilibrium
+/// the solver or its hold can reach, with the deflection 3.2× the first cycle's: the cycles
+/// from there on are explicit, and the test ends with a verdict (measured: collapse at 1959
+/// after a drop of the modulus ratio from 0.53 to 0.31 through the snap).
 #[test]
 fn a_load_step_without_static_equilibrium_hands_the_rest_of_the_test_to_explicit_cycles() {
-    let s = Scene::load(Path::new("tests/data/quick_handover.toml")).expect("scene loads");
+    let mut s = Scene::load(Path::new("tests/data/quick_handover.toml")).expect("scene loads");
+    s.file.numerics.static_snaps = SnapSolver::Explicit;
     let r = run(&s);
     let h = r.result.handover.expect("a handover");
     println!(
@@ -495,4 +511,27 @@ fn a_load_step_without_static_equilibrium_hands_the_rest_of_the_test_to_explicit
     assert!(last < first, "{first} → {last}");
     let svg = cemdem::report::degradation_svg(&r.result, None, "handover").expect("figure");
     assert!(svg.contains("explicit cycles from here"));
+}
+
+/// The same quick beam with the implicit dynamics through snaps (the default): every snap is
+/// gone through inside the static solver, no cycle is handed to the explicit driver and no
+/// explicit hold is needed, and the test ends in a collapse with the beam's modulus falling
+/// on the way. (Its life against the explicit driver's every-cycle run is measured in
+/// docs/quasi_static.md: that run takes three minutes.)
+#[test]
+fn the_quick_handover_case_goes_through_its_snaps_without_a_handover() {
+    let s = Scene::load(Path::new("tests/data/quick_handover.toml")).expect("scene loads");
+    let r = run(&s);
+    let q = r.summary.quasi_static.as_ref().expect("a static report");
+    println!(
+        "{:?} at {}; {:?}",
+        r.result.end, r.result.cycles_to_failure, q.stats
+    );
+    assert!(r.result.handover.is_none(), "{:?}", r.result.handover);
+    assert_eq!(q.explicit_holds, 0);
+    assert!(q.stats.dynamic_settlements >= 10, "{:?}", q.stats);
+    assert_eq!(r.result.end, CyclicEnd::Collapse);
+    let first = r.result.cycles[0].modulus;
+    let last = r.result.cycles[r.result.cycles.len() - 1].modulus;
+    assert!(last < 0.6 * first, "{first} → {last}");
 }

@@ -27,13 +27,13 @@ use serde::Serialize;
 use super::census::{BondCensus, census};
 use super::four_point::{Gauges, LOADING_ROLLERS, Rig, drive_loading_rollers, load};
 use super::guard::{energy_guard, step_budget};
-use super::hold::hold_and_retry;
+use super::hold::{SNAP_RUNAWAY, hold_and_retry};
 pub use super::jump::JumpLimit;
 use super::jump::{JumpCaps, JumpPolicy, JumpState};
 use crate::error::{Error, Result, SimFailure};
 use crate::solver::{
-    Control, CycleRate, DamagePlasticFatigue, NoEquilibrium, QuasiStatic, Solver, StaticSettings,
-    StaticStats,
+    Control, CycleRate, DamagePlasticFatigue, DynamicSettings, NoEquilibrium, QuasiStatic, Solver,
+    StaticSettings, StaticStats,
 };
 
 /// Loading programme of a cyclic test (SI).
@@ -80,6 +80,9 @@ pub enum CycleDriver {
         increments: u32,
         /// Tolerances and cut-backs of the static solver.
         settings: StaticSettings,
+        /// Implicit dynamics through a load step without a neighbouring static equilibrium
+        /// (none: the explicit hold alone).
+        snaps: Option<DynamicSettings>,
     },
 }
 
@@ -328,11 +331,13 @@ struct Hold {
     /// Servo time constant (s) and the load / travel stiffness (N/m).
     tau: f64,
     stiffness: f64,
-    /// Counters for the summary.
+    /// Counters for the summary: explicit holds and their steps.
     holds: u64,
     steps: u64,
     /// The largest mid-span deflection at the end of a chunk of the last hold (m).
     held_deflection: f64,
+    /// Implicit dynamics tried first (none: the explicit hold alone).
+    snaps: Option<DynamicSettings>,
 }
 
 impl Hold {
@@ -347,6 +352,10 @@ impl Hold {
             holds: 0,
             steps: 0,
             held_deflection: 0.0,
+            snaps: match prog.driver {
+                CycleDriver::QuasiStatic { snaps, .. } => snaps,
+                CycleDriver::Explicit => None,
+            },
         }
     }
 
@@ -363,9 +372,38 @@ impl Hold {
         runaway: f64,
         first: NoEquilibrium,
     ) -> std::result::Result<(), NoEquilibrium> {
+        let control = Control::Load(target);
+        let mut first = first;
+        if let Some(d) = self.snaps {
+            // Implicit dynamics through the snap. A snap may settle far beyond the deflection
+            // before it (in the first cycle `runaway` is relative to the states solved so
+            // far), so only a deflection past SNAP_RUNAWAY × `runaway` stops them as a
+            // collapse; the cycle's own rules judge the settled state.
+            let mut held = 0.0f64;
+            let bound = SNAP_RUNAWAY * runaway;
+            let mut keep_going = |s: &Solver<DamagePlasticFatigue>| {
+                let y = gauges.deflection(&s.particles);
+                held = held.max(y);
+                y.is_finite() && y <= bound
+            };
+            // The load servo of the explicit hold (its time constant and stiffness).
+            let d = DynamicSettings {
+                servo: self.tau * self.stiffness,
+                ..d
+            };
+            match qs.settle_dynamically(s, control, d, 1, &mut keep_going) {
+                Ok(_) => return Ok(()),
+                Err(e) => {
+                    self.held_deflection = held;
+                    if held.is_nan() || held > bound {
+                        return Err(e);
+                    }
+                    first = e;
+                }
+            }
+        }
         self.holds += 1;
         let dt = s.numerics.dt;
-        let control = Control::Load(target);
         let (chunk, stiffness, tau) = (self.chunk, self.stiffness, self.tau);
         // The deflection is read by the watch while the chunk runner updates it.
         let (steps, held) = (std::cell::Cell::new(0u64), std::cell::Cell::new(0.0f64));
@@ -460,13 +498,31 @@ pub fn run_cyclic(
             .max(20.0) as u64)
     };
     let mut handover = None;
+    let mut hold = Hold::new(prog, dt);
     let (mut qs, mut steps_per_cycle) = match prog.driver {
-        CycleDriver::QuasiStatic { settings, .. } => {
+        CycleDriver::QuasiStatic {
+            settings, snaps, ..
+        } => {
             let mut qs = QuasiStatic::new(s, &LOADING_ROLLERS, settings);
-            // Seating: the static state at P_min. Where the static solver finds none, the
-            // test is explicit from the start (seated from the state the solver left).
-            match qs.solve(s, Control::Load(prog.p_min)) {
-                Ok(_) => (Some(qs), 0),
+            // Seating: the static state at P_min, through the implicit dynamics where the
+            // static solver alone finds none. Where neither does, the test is explicit from
+            // the start (seated from the state the solver left).
+            let seated =
+                qs.solve(s, Control::Load(prog.p_min))
+                    .map(|_| ())
+                    .or_else(|e| match snaps {
+                        Some(d) => {
+                            let d = DynamicSettings {
+                                servo: hold.tau * hold.stiffness,
+                                ..d
+                            };
+                            qs.settle_dynamically(s, Control::Load(prog.p_min), d, 1, &mut |_| true)
+                                .map(|_| ())
+                        }
+                        None => Err(e),
+                    });
+            match seated {
+                Ok(()) => (Some(qs), 0),
                 Err(reason) => {
                     handover = Some(CyclicHandover {
                         cycle: 0.0,
@@ -497,7 +553,6 @@ pub fn run_cyclic(
         max_cycles: prog.max_cycles,
         resolve_omega: prog.resolve_omega,
     };
-    let mut hold = Hold::new(prog, dt);
     let mut jumps = JumpState::default();
     let mut e_init = f64::NAN;
     let mut d_first = f64::NAN;

@@ -6,7 +6,7 @@ pub mod cracks;
 pub mod cyclic;
 pub mod four_point;
 pub mod guard;
-mod hold;
+pub mod hold;
 pub mod jump;
 pub mod monotonic;
 pub mod picture;
@@ -155,15 +155,19 @@ pub fn monotonic_program(scene: &Scene) -> MonotonicProgram {
 /// 233 s quasi-static (`docs/quasi_static.md`).
 fn monotonic_driver(scene: &Scene) -> MonotonicDriver {
     let n = &scene.file.numerics;
+    let implicit = n.static_snaps == crate::scene::SnapSolver::Implicit;
     match (&scene.file.test, n.solver) {
         (TestSection::Monotonic(_), SolverChoice::QuasiStatic) => MonotonicDriver::QuasiStatic {
             settings: StaticSettings {
                 tolerance: n.static_monotonic_tolerance,
                 // Where a few relaxation steps do not settle a step, the explicit hold does.
-                relaxation_steps: 30,
-                max_cutbacks: 2,
+                // With the implicit dynamics, a step that does not converge goes to them at
+                // once; else a few relaxation steps, then the explicit hold.
+                relaxation_steps: if implicit { 0 } else { 30 },
+                max_cutbacks: if implicit { 0 } else { 2 },
                 ..StaticSettings::default()
             },
+            implicit_snaps: implicit,
         },
         _ => MonotonicDriver::Explicit,
     }

@@ -24,6 +24,10 @@ pub enum MonotonicDriver {
     QuasiStatic {
         /// Settings of the static solver.
         settings: StaticSettings,
+        /// Go through a step without a neighbouring equilibrium (a snap) by implicit
+        /// dynamics first ([`crate::solver::QuasiStatic::settle_dynamically`]), the explicit
+        /// hold being the fallback; false: the explicit hold alone.
+        implicit_snaps: bool,
     },
 }
 
@@ -160,15 +164,33 @@ pub fn run_monotonic<L: BondLaw>(
             explicit_stage(s, gauges, prog, &mut rec, Some(0), max_steps, progress)?,
             None,
         ),
-        MonotonicDriver::QuasiStatic { settings } => {
+        MonotonicDriver::QuasiStatic {
+            settings,
+            implicit_snaps,
+        } => {
             let dy = prog.roller_speed * dt * prog.record_every.max(1) as f64;
             let budget = (3.0 * prog.max_deflection / dy)
                 .ceil()
                 .min(max_steps as f64) as u64;
+            // The implicit dynamics of a snap: the beam's first flexural mode from beam theory
+            // at the scene's contact modulus (E = 0.35 E0, what the default packing gives),
+            // the scene's damping; displacement control, no servo.
+            let snaps = implicit_snaps.then(|| {
+                let k = rig
+                    .dims()
+                    .beam_theory_stiffness(0.35, s.law.params().contact_modulus);
+                super::hold::snap_dynamics(
+                    s.particles.mass.iter().sum(),
+                    k,
+                    s.numerics.damping,
+                    0.0,
+                )
+            });
             let plan = StaticPlan {
                 dy,
                 budget,
                 settings,
+                snaps,
             };
             let (stop, path) = static_stage(s, gauges, prog, plan, &mut rec, progress)?;
             let stop = match stop {
@@ -358,6 +380,7 @@ struct StaticPlan {
     /// Most steps.
     budget: u64,
     settings: StaticSettings,
+    snaps: Option<crate::solver::DynamicSettings>,
 }
 
 /// Static equilibria at the plan's displacement steps, with the explicit hold through snaps. Returns the stop reason, or none where the test must go on
@@ -374,9 +397,11 @@ fn static_stage<L: BondLaw>(
         dy,
         budget,
         settings,
+        snaps,
     } = plan;
     let mut qs = QuasiStatic::new(s, &LOADING_ROLLERS, settings);
     let mut hold = DisplacementHold::new(dy / prog.roller_speed, s.numerics.dt);
+    hold.snaps = snaps;
     let roller = LOADING_ROLLERS[0];
     let y_start = s.rollers[roller].y;
     let mut path = StaticPath {
@@ -399,6 +424,9 @@ fn static_stage<L: BondLaw>(
         let r0 = qs.solve(s, Control::Displacement(-dy));
         // Past the peak, a step the static solver cannot settle is the softening branch
         // itself: explicit dynamics follow it from the last solved state.
+        // Past the peak, a step the static solver cannot settle is the softening branch
+        // itself: explicit dynamics follow it from the last solved state (the implicit
+        // dynamics could, at about seven times the cost on the quick beam).
         let past_peak = rec.curve.last().is_some_and(|c| c.load < rec.peak_load);
         if let Err(first) = r0
             && let Err(reason) = if past_peak {
@@ -475,6 +503,8 @@ struct DisplacementHold {
     max_chunks: u32,
     holds: u64,
     steps: u64,
+    /// Implicit dynamics tried first (none: the explicit hold alone).
+    snaps: Option<crate::solver::DynamicSettings>,
 }
 
 impl DisplacementHold {
@@ -489,6 +519,7 @@ impl DisplacementHold {
             max_chunks: 20,
             holds: 0,
             steps: 0,
+            snaps: None,
         }
     }
 
@@ -500,9 +531,18 @@ impl DisplacementHold {
         target: f64,
         first: NoEquilibrium,
     ) -> std::result::Result<(), NoEquilibrium> {
+        let roller = LOADING_ROLLERS[0];
+        let mut first = first;
+        if let Some(d) = self.snaps {
+            let rest = target - s.rollers[roller].y;
+            match qs.settle_dynamically(s, Control::Displacement(rest), d, 1, &mut |_| true) {
+                Ok(_) => return Ok(()),
+                Err(e) => first = e,
+            }
+        }
         self.holds += 1;
         let dt = s.numerics.dt;
-        let (chunk, roller) = (self.chunk, LOADING_ROLLERS[0]);
+        let chunk = self.chunk;
         let (mut steps, mut first_chunk) = (0u64, true);
         let outcome = hold_and_retry(
             s,

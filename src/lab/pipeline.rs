@@ -12,7 +12,7 @@ use super::{BeamPicture, Crack, CrackRecord, CyclicResult, MonotonicResult, Snap
 use super::{CyclicHandoverReport, HandoverReport, MonotonicStaticReport};
 use crate::error::{Error, Result};
 use crate::scene::lab_data::SnPoint;
-use crate::scene::{NumericsSection, Scene, SolverChoice, TestSection};
+use crate::scene::{NumericsSection, Scene, SnapSolver, SolverChoice, TestSection};
 use crate::solver::{
     DamagePlastic, DamagePlasticFatigue, FatigueParams, ParallelTasks, StaticSettings,
 };
@@ -142,6 +142,10 @@ pub struct CyclicRun {
 /// step, the cyclic driver's explicit hold does, at a fraction of the cost), the rest the
 /// defaults.
 pub fn cyclic_static_settings(n: &NumericsSection) -> StaticSettings {
+    // Cut-backs and a few relaxation steps settle the small stalls of a load step cheaply;
+    // what they do not settle goes to the snap solver (implicit dynamics, or the explicit
+    // hold). Going to the dynamics at once took three times as long on the full-size beam at
+    // SR 0.77 (94 s against 30 s: every small stall became a snap), docs/quasi_static.md.
     StaticSettings {
         tolerance: n.static_tolerance,
         relaxation_steps: 30,
@@ -222,6 +226,15 @@ pub fn run_cyclic_scene_with(
             SolverChoice::QuasiStatic => CycleDriver::QuasiStatic {
                 increments: scene.file.numerics.static_increments,
                 settings,
+                snaps: match scene.file.numerics.static_snaps {
+                    SnapSolver::Implicit => Some(super::hold::snap_dynamics(
+                        solver.particles.mass.iter().sum(),
+                        guess,
+                        scene.file.numerics.damping,
+                        0.0,
+                    )),
+                    SnapSolver::Explicit => None,
+                },
             },
         },
     };
@@ -283,6 +296,7 @@ pub fn run_cyclic_scene_with(
                 CycleDriver::QuasiStatic {
                     increments,
                     settings,
+                    ..
                 },
                 Some(stats),
             ) => Some(StaticReport {

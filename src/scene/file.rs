@@ -327,6 +327,24 @@ pub struct NumericsSection {
     /// force norm falls to this fraction of the load.
     #[serde(default = "default_static_monotonic_tolerance")]
     pub static_monotonic_tolerance: f64,
+    /// With `solver = "quasi_static"`: how a load step without a static equilibrium next to
+    /// the last one (a snap) is gone through: `implicit` dynamics on the static solver's own
+    /// factor (the default), with the explicit hold as the fallback, or the `explicit` hold
+    /// alone.
+    #[serde(default)]
+    pub static_snaps: SnapSolver,
+}
+
+/// How the quasi-static solver goes through a snap.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SnapSolver {
+    /// Implicit (Newmark) dynamics with lumped masses on the sparse Cholesky factor; the
+    /// explicit hold where they do not settle.
+    #[default]
+    Implicit,
+    /// Explicit dynamics under the load servo (the hold), then static retries.
+    Explicit,
 }
 
 /// The solver of a scene's tests.
@@ -374,6 +392,7 @@ impl Default for NumericsSection {
             static_increments: default_static_increments(),
             static_tolerance: default_static_tolerance(),
             static_monotonic_tolerance: default_static_monotonic_tolerance(),
+            static_snaps: SnapSolver::default(),
         }
     }
 }

@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 
 pub use file::{
     CyclicSection, DEFAULT_CROSSING_SLACK, FatigueSection, MaterialSection, MonotonicSection,
-    NumericsSection, OutputsSection, SceneFile, SolverChoice, SpecimenSection, TestSection,
+    NumericsSection, OutputsSection, SceneFile, SnapSolver, SolverChoice, SpecimenSection,
+    TestSection,
 };
 pub use preset::Preset;
 pub use text::{find_line, toml_error};

@@ -28,7 +28,7 @@ pub mod timestep;
 /// Revision of the model's numbers: raised whenever a change alters what a run computes, so
 /// that stored results (run databases, ensemble members, study caches) are not reused across
 /// it. `CHANGELOG.md` says what each revision changed.
-pub const MODEL_REVISION: u32 = 3;
+pub const MODEL_REVISION: u32 = 4;
 
 /// `"model revision N"`: the text that cache and database keys include.
 pub fn model_revision_tag() -> String {
@@ -44,7 +44,8 @@ pub use law::{BondLaw, DamagePlastic};
 pub use material::CohesiveParams;
 pub use particles::Particles;
 pub use quasi_static::{
-    Control, Equilibrium, NoEquilibrium, QuasiStatic, StaticSettings, StaticStats,
+    Control, DynamicReport, DynamicSettings, Equilibrium, NoEquilibrium, QuasiStatic,
+    StaticSettings, StaticStats,
 };
 pub use rollers::Roller;
 

@@ -67,6 +67,85 @@ impl Default for StaticSettings {
     }
 }
 
+/// Settings of the implicit dynamics through a snap ([`QuasiStatic::settle_dynamically`]):
+/// Newmark steps of the lumped-mass equations of motion `M a + c M v + f_int(u) = f_ext` on
+/// the same tangent and sparse Cholesky factor as the static steps (the effective stiffness
+/// `K + (1/(β Δt²) + c γ/(β Δt)) M`, kept across steps).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct DynamicSettings {
+    /// Time step (s).
+    pub dt: f64,
+    /// Mass-proportional damping coefficient c (1/s).
+    pub damping: f64,
+    /// Numerical damping α ≥ 0 of the Newmark family: γ = 1/2 + α, β = (1/2 + α)²/4 (0 is
+    /// the average-acceleration rule, which keeps every mode's energy).
+    pub alpha: f64,
+    /// Most time steps before the dynamics give up.
+    pub max_steps: u32,
+    /// Under load control, the lag of the load servo, τ K (N s/m: its time constant times the
+    /// load / travel stiffness it assumes): in each step the driven rollers' load falls
+    /// short of the target by τ K Δtravel / Δt, as a first-order servo's does, so that a beam
+    /// that softens suddenly is unloaded while the rollers catch up (0: the load is held
+    /// exactly).
+    pub servo: f64,
+    /// A static solve from the dynamic state is tried (every few steps) once the inertial and
+    /// damping forces `M (a + c v)` fall to this fraction of the load scale: near a new
+    /// equilibrium, Newton finishes what the dynamics would take many steps to settle.
+    pub polish_below: f64,
+}
+
+impl DynamicSettings {
+    /// `γ` and `β` of the Newmark rule.
+    fn newmark(&self) -> (f64, f64) {
+        let g = 0.5 + self.alpha;
+        (g, 0.25 * (g + 0.5) * (g + 0.5))
+    }
+}
+
+/// What a dynamic settlement did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct DynamicReport {
+    /// Time steps taken.
+    pub steps: u32,
+    /// Newton iterations over those steps.
+    pub iterations: u32,
+    /// Steps repeated with half the time step after a step did not converge.
+    pub step_cutbacks: u32,
+}
+
+/// The lumped masses and the motion of the committed state, while the driver integrates in
+/// time.
+#[derive(Debug, Clone)]
+struct Motion {
+    settings: DynamicSettings,
+    /// Time step of the current step (s): the settings' one, or a cut-back.
+    dt: f64,
+    /// Mass (kg, kg, kg m²) of every disc unknown.
+    mass: Vec<f64>,
+    /// Velocity and acceleration of every disc unknown in the committed state.
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl Motion {
+    /// Acceleration and velocity of unknown `k` at the end of a step of increment `du`.
+    #[inline]
+    fn at(&self, k: usize, du: f64) -> (f64, f64) {
+        let (g, b) = self.settings.newmark();
+        let dt = self.dt;
+        let a = (du - dt * self.v[k] - dt * dt * (0.5 - b) * self.a[k]) / (b * dt * dt);
+        let v = self.v[k] + dt * ((1.0 - g) * self.a[k] + g * a);
+        (a, v)
+    }
+
+    /// The effective-stiffness diagonal of unknown `k`.
+    fn diagonal(&self, k: usize) -> f64 {
+        let (g, b) = self.settings.newmark();
+        let dt = self.dt;
+        self.mass[k] * (1.0 / (b * dt * dt) + self.settings.damping * g / (b * dt))
+    }
+}
+
 /// What a load state prescribes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Control {
@@ -121,6 +200,12 @@ pub struct StaticStats {
     pub relaxed_increments: u64,
     /// Entries of the last Cholesky factor.
     pub factor_entries: u64,
+    /// Snaps gone through by implicit dynamics ([`QuasiStatic::settle_dynamically`]).
+    pub dynamic_settlements: u64,
+    /// Of those, the ones that did not settle within their steps.
+    pub dynamic_failures: u64,
+    /// Implicit dynamic time steps.
+    pub dynamic_steps: u64,
 }
 
 /// The quasi-static driver of one solver: its driven rollers, settings, kept factorisation
@@ -161,6 +246,11 @@ pub struct QuasiStatic<L: BondLaw> {
     /// Round-off floor of the residual norm (N): the force error of a pair whose length is
     /// computed from coordinates of the beam's size, in quadrature over the bonds.
     noise: f64,
+    /// Inertia while integrating in time (none: static steps).
+    motion: Option<Motion>,
+    /// Relative norm of the inertial and damping forces of the last evaluation (0 in static
+    /// steps).
+    inertial_norm: f64,
 }
 
 #[derive(Debug)]
@@ -232,6 +322,8 @@ impl<L: BondLaw> QuasiStatic<L> {
             r_mean,
             regularisation: 1e-9 * ak,
             noise: residual_noise(p, &s.bonds),
+            motion: None,
+            inertial_norm: 0.0,
         }
     }
 
@@ -322,6 +414,142 @@ impl<L: BondLaw> QuasiStatic<L> {
         Ok(done)
     }
 
+    /// Goes through a load state `control` that Newton cannot reach from the committed state
+    /// (a snap: a softening bond lets discs jump to another equilibrium) by implicit
+    /// dynamics: from the committed state at rest, the load (or the roller displacement) is
+    /// brought to `control` over `ramp_steps` Newmark steps of `settings.dt` and then held,
+    /// each step solved like a static increment with the inertial and damping forces added
+    /// (the same tangent plus the effective-mass diagonal, the factor kept across steps while
+    /// it contracts), until those forces fall below the tolerance, or below `polish_below`
+    /// and a static solve from there converges. A step that
+    /// does not converge is repeated with half the time step (up to 8 times in a row). On
+    /// success the committed state is a static equilibrium of `control` at rest; on failure
+    /// it is the last dynamic state, with the discs' velocities. `keep_going` is asked after
+    /// every step whether to go on (a driver stops a deflection that runs away).
+    pub fn settle_dynamically(
+        &mut self,
+        s: &mut Solver<L>,
+        control: Control,
+        settings: DynamicSettings,
+        ramp_steps: u32,
+        keep_going: &mut dyn FnMut(&Solver<L>) -> bool,
+    ) -> Result<DynamicReport, NoEquilibrium> {
+        let p = &s.particles;
+        let n = p.len();
+        let mut mass = vec![0.0; 3 * n];
+        for k in 0..n {
+            mass[3 * k] = p.mass[k];
+            mass[3 * k + 1] = p.mass[k];
+            mass[3 * k + 2] = p.inertia[k];
+        }
+        s.refresh_contacts();
+        let start = match control {
+            Control::Load(_) => self.driven_load(s),
+            Control::Displacement(_) => 0.0,
+        };
+        let saved = self.settings;
+        self.settings.relaxation_steps = 0;
+        self.settings.max_cutbacks = 0;
+        self.motion = Some(Motion {
+            settings,
+            dt: settings.dt,
+            mass,
+            v: vec![0.0; 3 * n],
+            a: vec![0.0; 3 * n],
+        });
+        self.stale = true;
+        let tol = self.settings.tolerance;
+        let ramp = f64::from(ramp_steps.max(1));
+        let mut report = DynamicReport::default();
+        let (mut cuts, mut good, mut tried_at) = (0u32, 0u32, 0u32);
+        // The fraction of the ramp applied so far.
+        let mut applied = 0.0f64;
+        let outcome = loop {
+            if report.steps >= settings.max_steps {
+                break Err(NoEquilibrium::NotConverged);
+            }
+            let dt = self.motion.as_ref().map_or(settings.dt, |m| m.dt);
+            let to = (applied + dt / (settings.dt * ramp)).min(1.0);
+            let (target, share) = match control {
+                Control::Load(p1) => (Control::Load(start + to * (p1 - start)), 0.0),
+                Control::Displacement(d) => {
+                    (Control::Displacement((to - applied) * d), to - applied)
+                }
+            };
+            match self.increment(s, target, share) {
+                Ok((iterations, _)) => {
+                    report.steps += 1;
+                    report.iterations += iterations;
+                    applied = to;
+                    cuts = 0;
+                    good += 1;
+                    if !keep_going(s) {
+                        break Err(NoEquilibrium::NotConverged);
+                    }
+                    // Back to the full time step after a few good steps at a cut-back one.
+                    if let Some(m) = self.motion.as_mut()
+                        && m.dt < settings.dt
+                        && good >= 4
+                    {
+                        m.dt = (2.0 * m.dt).min(settings.dt);
+                        self.stale = true;
+                        good = 0;
+                    }
+                    if applied < 1.0 {
+                        continue;
+                    }
+                    if self.inertial_norm <= tol {
+                        break Ok(());
+                    }
+                    // Nearly at rest: a static solve polishes the state (at most every
+                    // fourth step; the dynamics go on from the same state if it fails).
+                    if self.inertial_norm <= settings.polish_below && report.steps >= tried_at + 4 {
+                        tried_at = report.steps;
+                        let motion = self.motion.take();
+                        self.stale = true;
+                        let hold = match control {
+                            Control::Load(p1) => Control::Load(p1),
+                            Control::Displacement(_) => Control::Displacement(0.0),
+                        };
+                        if self.increment(s, hold, 0.0).is_ok() {
+                            break Ok(());
+                        }
+                        self.motion = motion;
+                        self.stale = true;
+                    }
+                }
+                Err(NoEquilibrium::NotConverged) if cuts < 8 => {
+                    cuts += 1;
+                    good = 0;
+                    report.step_cutbacks += 1;
+                    if let Some(m) = self.motion.as_mut() {
+                        m.dt *= 0.5;
+                    }
+                    self.stale = true;
+                }
+                Err(e) => break Err(e),
+            }
+        };
+        self.motion = None;
+        self.stale = true;
+        self.settings = saved;
+        self.stats.dynamic_steps += u64::from(report.steps);
+        self.stats.dynamic_settlements += 1;
+        match outcome {
+            Ok(()) => {
+                let p = &mut s.particles;
+                p.vx.fill(0.0);
+                p.vy.fill(0.0);
+                p.omega.fill(0.0);
+                Ok(report)
+            }
+            Err(e) => {
+                self.stats.dynamic_failures += 1;
+                Err(e)
+            }
+        }
+    }
+
     /// One numeric factorisation of the tangent at the committed state of `s` (assembly
     /// included), under displacement control (`load_control` false) or load control: the
     /// kernel whose cost a benchmark measures. Leaves the committed state unchanged.
@@ -378,6 +606,13 @@ impl<L: BondLaw> QuasiStatic<L> {
         let n = s.particles.len();
         let dofs = 3 * n + usize::from(travel);
         self.du[..].fill(0.0);
+        // In a time step, Newton starts from the motion carried on (u + Δt v + Δt²/2 a).
+        if let Some(m) = &self.motion {
+            let dt = m.dt;
+            for k in 0..3 * n {
+                self.du[k] = dt * m.v[k] + 0.5 * dt * dt * m.a[k];
+            }
+        }
         for &(k, d) in &self.grips {
             for (q, dq) in d.iter().enumerate() {
                 self.du[3 * k + q] = grip_share * dq;
@@ -612,6 +847,22 @@ impl<L: BondLaw> QuasiStatic<L> {
         if let Some(pin) = self.pin {
             r[3 * pin] -= self.pin_stiffness * du[3 * pin];
         }
+        // Inertial and damping forces of the step, while integrating in time.
+        let mut inertial = 0.0;
+        if let Some(m) = &self.motion {
+            let c = m.settings.damping;
+            let inv_r = 1.0 / self.r_mean;
+            for k in 0..3 * n {
+                let (a, v) = m.at(k, du[k]);
+                let f = m.mass[k] * (a + c * v);
+                r[k] -= f;
+                inertial += if k % 3 == 2 {
+                    (f * inv_r).powi(2)
+                } else {
+                    f * f
+                };
+            }
+        }
         for (g, &(k, _)) in self.grips.iter().enumerate() {
             for q in 0..3 {
                 self.grip_reactions[g][q] = -r[3 * k + q];
@@ -622,6 +873,10 @@ impl<L: BondLaw> QuasiStatic<L> {
         if travel {
             let load: f64 = self.driven.iter().map(|&q| self.reactions[q]).sum();
             r[3 * n] = load - target;
+            // The servo's lag while integrating in time.
+            if let Some(m) = &self.motion {
+                r[3 * n] -= m.settings.servo / m.dt * du[3 * n];
+            }
             scale = scale.max(2.0 * target.abs());
         }
         // Below the round-off floor no iteration can help: count it as converged.
@@ -636,6 +891,7 @@ impl<L: BondLaw> QuasiStatic<L> {
         if travel {
             sq += r[3 * n] * r[3 * n];
         }
+        self.inertial_norm = inertial.sqrt() / scale.max(floor);
         sq.sqrt() / scale.max(floor)
     }
 
@@ -648,9 +904,23 @@ impl<L: BondLaw> QuasiStatic<L> {
             p.y[k] += self.du[3 * k + 1];
             p.theta[k] += self.du[3 * k + 2];
         }
-        p.vx.fill(0.0);
-        p.vy.fill(0.0);
-        p.omega.fill(0.0);
+        match self.motion.as_mut() {
+            // The motion of the step's end becomes the committed one.
+            Some(m) => {
+                for k in 0..3 * n {
+                    let (a, v) = m.at(k, self.du[k]);
+                    (m.a[k], m.v[k]) = (a, v);
+                }
+                for k in 0..n {
+                    (p.vx[k], p.vy[k], p.omega[k]) = (m.v[3 * k], m.v[3 * k + 1], m.v[3 * k + 2]);
+                }
+            }
+            None => {
+                p.vx.fill(0.0);
+                p.vy.fill(0.0);
+                p.omega.fill(0.0);
+            }
+        }
         s.bonds.copy_from_slice(&self.bonds);
         s.extras.copy_from_slice(&self.extras);
         s.contacts.shear.copy_from_slice(&self.shear);

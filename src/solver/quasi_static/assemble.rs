@@ -138,6 +138,16 @@ impl<L: BondLaw> QuasiStatic<L> {
         if travel {
             sys.pattern.add_diagonal(values, 3 * n, eps);
         }
+        // The inertia of a time step: the effective stiffness of the Newmark rule.
+        if let Some(m) = &self.motion {
+            for k in 0..3 * n {
+                sys.pattern.add_diagonal(values, k, m.diagonal(k));
+            }
+            if travel {
+                sys.pattern
+                    .add_diagonal(values, 3 * n, m.settings.servo / m.dt);
+            }
+        }
         if shift > 0.0 {
             sys.pattern.scale_diagonal(values, 1.0 + shift);
         }

@@ -277,3 +277,126 @@ fn collapse_under_load_control_is_classified() {
     assert!(s.particles.y.iter().all(|v| v.is_finite()));
     assert!(driver.driven_load(&s) < 1e6);
 }
+
+/// A bond pulled through a soft spring snaps: past the peak of the spring-and-bond system the
+/// displacement-controlled static path has no neighbouring equilibrium, and the implicit
+/// dynamics take the discs to the far equilibrium. Disc 0 is gripped; disc 1 hangs below it
+/// on the bond; a loading roller of stiffness k_r (half the bond's steepest softening
+/// stiffness A σt / u_c) presses disc 1 down by X. Strongly overdamped, the opening grows monotonically
+/// through the snap, so the settled state lies on the monotonic mode-I curve of the law,
+/// A σt exp(−(u − u_y)/u_c) = k_r (X − u), with damage 1 − exp(−(u − u_y)/u_c).
+#[test]
+fn a_bond_snapping_through_a_soft_spring_settles_on_the_closed_form() {
+    let l = law(1.0);
+    let prm = l.params;
+    // Bending keeps disc 1's rotation stiff (without it, rolling about disc 0 is free).
+    let nm = numerics();
+    // Disc 0 a hair to the side, so that the roller's narrow strip over disc 1 misses it.
+    let p = Particles::from_discs(&[1e-2 * R, 0.0], &[0.0, -2.0 * R], &[R, R], 2400.0, 0.05);
+    let mut s = Solver::new(l, p, &[(0, 1)], nm);
+    let area = 2.0 * R * 0.05;
+    let uc = prm.softening_normal;
+    // Half the bond's steepest softening stiffness: the snap lands at D ≈ 0.8, not at a
+    // broken bond.
+    let k_r = 0.5 * area * prm.tensile_strength / uc;
+    let strip = 2e-3 * R;
+    // The strip's surface at disc 1's top.
+    s.rollers = vec![Roller::new(0.0, -R + strip, strip, k_r, false)];
+    s.rollers[0].select(&s.particles);
+    assert_eq!(s.rollers[0].candidates(), &[1]);
+    let kn = prm.normal_stiffness(R, R);
+    let uy = prm.tensile_strength / kn;
+    let mut qs = QuasiStatic::new(
+        &s,
+        &[0],
+        StaticSettings {
+            tolerance: 1e-8,
+            max_cutbacks: 0,
+            relaxation_steps: 0,
+            ..StaticSettings::default()
+        },
+    );
+    qs.set_grips(&[(0, [0.0; 3])]);
+    let opening = |s: &Solver<DamagePlastic>| {
+        let p = &s.particles;
+        (p.x[1] - p.x[0]).hypot(p.y[1] - p.y[0]) - s.bonds[0].rest_length
+    };
+    // Travel at the peak of the bond force: u_y + A σt / k_r.
+    let peak_travel = uy + area * prm.tensile_strength / k_r;
+    let steps = 50;
+    let dx = 1.2 * peak_travel / steps as f64;
+    let mut travel = 0.0;
+    let mut snapped = None;
+    for _ in 0..steps {
+        travel += dx;
+        if let Err(e) = qs.solve(&mut s, Control::Displacement(-dx)) {
+            assert_eq!(e, NoEquilibrium::NotConverged);
+            let m = s.particles.mass[1];
+            let omega = (k_r / m).sqrt();
+            // Overdamped (ξ = 5 for the disc on the spring), so that the opening grows
+            // nearly monotonically through the snap.
+            let d = DynamicSettings {
+                dt: 0.1 / omega,
+                damping: 10.0 * omega,
+                alpha: 0.05,
+                max_steps: 20_000,
+                servo: 0.0,
+                polish_below: 1e-2,
+            };
+            snapped =
+                Some(
+                    qs.settle_dynamically(&mut s, Control::Displacement(-dx), d, 1, &mut |_| true),
+                );
+            break;
+        }
+    }
+    let report = snapped
+        .expect("the static path reached a snap")
+        .expect("settled");
+    assert!(report.steps > 10, "{report:?}");
+    // Past the peak the bond pulls less than the spring at every opening near u_y; the one
+    // root of A σ(u) = k_r (X − u) is on the far softening branch (bisection).
+    let f = |u: f64| area * prm.tensile_strength * (-(u - uy) / uc).exp() - k_r * (travel - u);
+    let (mut lo, mut hi) = (uy, travel);
+    assert!(f(lo) < 0.0 && f(hi) > 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let u_star = 0.5 * (lo + hi);
+    let d_star = 1.0 - (-(u_star - uy) / uc).exp();
+    assert!((0.7..0.9).contains(&d_star), "{d_star}");
+    let (u, d) = (opening(&s), s.bonds[0].state.damage);
+    // The dynamics carry the opening a little past the monotonic root before the bond
+    // unloads (damage only grows), so the state is at or just beyond the closed form's.
+    assert!(
+        u >= u_star * (1.0 - 1e-6) && u < 1.03 * u_star,
+        "opening {u:e} against the closed form {u_star:e}"
+    );
+    assert!(
+        d >= d_star - 1e-6 && d < d_star + 0.03,
+        "damage {d} against {d_star}"
+    );
+    // At rest and in static equilibrium: the roller carries what the bond holds.
+    let spring = k_r * (travel - u);
+    assert!(
+        (s.rollers[0].reaction_y - spring).abs() < 1e-3 * spring,
+        "roller {} against the spring's {spring}",
+        s.rollers[0].reaction_y
+    );
+    assert!(s.particles.vy.iter().all(|&v| v == 0.0));
+    // The explicit solver through the same snap, with its local damping, overshoots further
+    // (on this case an opening 28 % larger and D = 0.89): the path through a snap depends on
+    // how the dynamics are damped, which is why the check is against the overdamped limit.
+    let stats = qs.stats;
+    assert_eq!(stats.dynamic_settlements, 1);
+    // The effective stiffness is factorised far less often than once a step.
+    assert!(
+        stats.factorisations < u64::from(report.steps) / 2,
+        "{stats:?}, {report:?}"
+    );
+}
