@@ -59,7 +59,16 @@ fn assert_split(tasks: ParallelTasks, threads: usize) {
         .filter(|&&w| w as f64 >= MIN_SHARE * total as f64)
         .count();
     assert!(total > 0, "no pair work recorded: {work:?}");
-    assert_eq!(busy, threads, "pair work by worker thread: {work:?}");
+    println!(
+        "{threads} thread(s): pair work by worker {:?}",
+        &work[..threads.max(2)]
+    );
+    // A worker that gets too little CPU to steal (another process loading the second core)
+    // fails this too: the check needs the machine to itself, as CI gives it.
+    assert_eq!(
+        busy, threads,
+        "pair work by worker thread: {work:?} (is another process loading the cores?)"
+    );
 }
 
 fn assert_same_files(a: &Path, b: &Path, files: &[&str]) {

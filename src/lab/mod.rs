@@ -164,7 +164,7 @@ fn monotonic_driver(scene: &Scene) -> MonotonicDriver {
                 // With the implicit dynamics, a step that does not converge goes to them at
                 // once; else a few relaxation steps, then the explicit hold.
                 relaxation_steps: if implicit { 0 } else { 30 },
-                max_cutbacks: if implicit { 0 } else { 2 },
+                max_cutbacks: 2,
                 ..StaticSettings::default()
             },
             implicit_snaps: implicit,

@@ -418,16 +418,23 @@ fn static_stage<L: BondLaw>(
     // difference of the last two states over the time the explicit test takes between
     // them), so that the dynamics do not start from rest in a loaded beam.
     let mut before = Kinematic::of(s, roller);
+    // Past the peak the static path is extended by relaxation before the handover (where
+    // the implicit dynamics take the snaps before it, they have none of their own).
+    let past_peak_settings = StaticSettings {
+        relaxation_steps: settings.relaxation_steps.max(30),
+        ..settings
+    };
     for k in 1..=budget {
         let target = s.rollers[roller].y - dy;
         let last = Kinematic::of(s, roller);
-        let r0 = qs.solve(s, Control::Displacement(-dy));
-        // Past the peak, a step the static solver cannot settle is the softening branch
-        // itself: explicit dynamics follow it from the last solved state.
         // Past the peak, a step the static solver cannot settle is the softening branch
         // itself: explicit dynamics follow it from the last solved state (the implicit
         // dynamics could, at about seven times the cost on the quick beam).
         let past_peak = rec.curve.last().is_some_and(|c| c.load < rec.peak_load);
+        if past_peak {
+            qs.set_settings(past_peak_settings);
+        }
+        let r0 = qs.solve(s, Control::Displacement(-dy));
         if let Err(first) = r0
             && let Err(reason) = if past_peak {
                 Err(first)
