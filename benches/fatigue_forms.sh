@@ -105,7 +105,7 @@ for name in "${names[@]}"; do
             -e "s|^paris_c = 1.8e-11|paris_c = $paris_c|" \
             -e "s|^paris_m = 1.2|paris_m = $paris_m|" \
             -e "s|^omega = 0.84|omega = $omega\nenabled = $enabled\nstress_intensity = \"$si\"\ndisplacement = \"$disp\"\ncriterion = \"$crit\"\nyield_cycles = \"$yield_cycles\"$extra|" \
-            -e "s|^\[numerics\]|[numerics]\nsolver = \"quasi_static\"\nthreads = 1|" \
+            -e "s|^\[numerics\]|[numerics]\nthreads = 1|" \
             "${soften[@]}" "$scene_src" >"$scene"
         tasks+=("$scene $dir")
     done

@@ -3,7 +3,7 @@
 # ratios) run locally and through Slurm, and a check that both give the same ensemble.csv.
 #
 #   bash benches/slurm_psn.sh [samples] [stress ratios]     (default 4 and 0.77,0.85)
-#   QUASI_STATIC=1 bash benches/slurm_psn.sh                (cycles solved quasi-statically)
+#   EXPLICIT=1 bash benches/slurm_psn.sh                    (explicit cycles, the reference)
 #
 # Uses the Slurm that SLURM_CONF (or the default configuration) names; without one, starts
 # the local one-node Slurm of scripts/local-slurm.sh (root or sudo) and stops it at the end.
@@ -16,9 +16,9 @@ bin=${CEMDEM:-target/release/cemdem}
 [ -x "$bin" ] || cargo build --release
 tmp=$(mktemp -d)
 scene=data/scenes/quick_cyclic.toml
-if [ -n "${QUASI_STATIC:-}" ]; then
+if [ -n "${EXPLICIT:-}" ]; then
     sed -e "s|\"../gradings/|\"$(pwd)/data/gradings/|" \
-        -e 's|^\[numerics\]|[numerics]\nsolver = "quasi_static"|' "$scene" >"$tmp/scene.toml"
+        -e 's|^solver = "quasi_static"|solver = "explicit"|' "$scene" >"$tmp/scene.toml"
     scene=$tmp/scene.toml
 fi
 if ! sinfo -h >/dev/null 2>&1; then

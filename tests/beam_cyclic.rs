@@ -366,10 +366,11 @@ fn the_full_size_beam_at_sr_077_gets_through_its_first_static_cycle_near_the_exp
     // The full-size beam at its shipped stress ratio: on the first loading a loading roller
     // hovers nanometres above the beam and some load steps snap, which the static solver
     // alone does not get through (the roller's weak gap spring and the explicit hold do).
-    // The first cycle's modulus must be within 3 % of the shipped explicit run's initial
-    // modulus, at the same P_ult (measured: +1.3 %).
+    // The first cycle's modulus must be within 3 % of the shipped explicit reference run's
+    // initial modulus, at the same P_ult (measured: +1.3 %).
     let shipped: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string("reports/four_point_cyclic/summary.json").expect("report"),
+        &std::fs::read_to_string("reports/four_point_cyclic_explicit/summary.json")
+            .expect("report"),
     )
     .expect("json");
     let num = |k: &str| shipped[k].as_f64().expect(k);
