@@ -220,6 +220,19 @@ fn finish(
             }
         }
     }
+    for f in &summary.static_failures {
+        println!(
+            "SR {}: member {} failed in cycle {} (a static failure, left out of the life fits \
+             and the E739 line)",
+            f.stress_ratio, f.member, f.cycles_to_failure
+        );
+    }
+    if let Some(f) = &summary.e739 {
+        println!(
+            "E739: log10 N_f = {:.3} {:+.3} SR, s = {:.3} ({} failures)",
+            f.a, f.b, f.s, f.n
+        );
+    }
     println!(
         "{} member runs in {:.1} s → {}",
         members.len(),
