@@ -343,17 +343,23 @@ struct Hold {
 impl Hold {
     fn new(prog: &CyclicProgram, dt: f64) -> Self {
         let per_cycle = (prog.period / dt).round().max(20.0) as u64;
+        let (tau, stiffness) = (prog.period / 20.0, prog.stiffness_guess);
         Self {
             chunk: (per_cycle / 20).max(10),
             max_chunks: 20,
             watch_chunks: 200,
-            tau: prog.period / 20.0,
-            stiffness: prog.stiffness_guess,
+            tau,
+            stiffness,
             holds: 0,
             steps: 0,
             held_deflection: 0.0,
+            // The implicit dynamics carry the explicit hold's load servo (its time constant
+            // and stiffness).
             snaps: match prog.driver {
-                CycleDriver::QuasiStatic { snaps, .. } => snaps,
+                CycleDriver::QuasiStatic { snaps, .. } => snaps.map(|d| DynamicSettings {
+                    servo: tau * stiffness,
+                    ..d
+                }),
                 CycleDriver::Explicit => None,
             },
         }
@@ -385,11 +391,6 @@ impl Hold {
                 let y = gauges.deflection(&s.particles);
                 held = held.max(y);
                 y.is_finite() && y <= bound
-            };
-            // The load servo of the explicit hold (its time constant and stiffness).
-            let d = DynamicSettings {
-                servo: self.tau * self.stiffness,
-                ..d
             };
             match qs.settle_dynamically(s, control, d, 1, &mut keep_going) {
                 Ok(_) => return Ok(()),
@@ -500,27 +501,20 @@ pub fn run_cyclic(
     let mut handover = None;
     let mut hold = Hold::new(prog, dt);
     let (mut qs, mut steps_per_cycle) = match prog.driver {
-        CycleDriver::QuasiStatic {
-            settings, snaps, ..
-        } => {
+        CycleDriver::QuasiStatic { settings, .. } => {
             let mut qs = QuasiStatic::new(s, &LOADING_ROLLERS, settings);
             // Seating: the static state at P_min, through the implicit dynamics where the
             // static solver alone finds none. Where neither does, the test is explicit from
             // the start (seated from the state the solver left).
-            let seated =
-                qs.solve(s, Control::Load(prog.p_min))
-                    .map(|_| ())
-                    .or_else(|e| match snaps {
-                        Some(d) => {
-                            let d = DynamicSettings {
-                                servo: hold.tau * hold.stiffness,
-                                ..d
-                            };
-                            qs.settle_dynamically(s, Control::Load(prog.p_min), d, 1, &mut |_| true)
-                                .map(|_| ())
-                        }
-                        None => Err(e),
-                    });
+            let seated = qs
+                .solve(s, Control::Load(prog.p_min))
+                .map(|_| ())
+                .or_else(|e| match hold.snaps {
+                    Some(d) => qs
+                        .settle_dynamically(s, Control::Load(prog.p_min), d, 1, &mut |_| true)
+                        .map(|_| ()),
+                    None => Err(e),
+                });
             match seated {
                 Ok(()) => (Some(qs), 0),
                 Err(reason) => {
